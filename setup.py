@@ -32,7 +32,7 @@ setup(
             'los_guidance = ship_los_mpc.nodes.los_guidance:main',
             'mpc_controller = ship_los_mpc.nodes.mpc_controller:main',
             'mcap_recorder = ship_los_mpc.nodes.mcap_recorder:main',
-            'ship-los-mpc = ship_los_mpc.cli:main',
+            'ship-los-mpc = ship_los_mpc.tools.cli:main',
         ],
     },
 )

@@ -42,7 +42,7 @@ def ros_domain(monkeypatch, tmp_path) -> int:
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
     monkeypatch.delenv('SHIP_LOS_MPC_PARENT_PID', raising=False)
     # Prompt discovery without loopback multicast, as the graph runner gives its nodes.
-    from ship_los_mpc.graph import discovery_environment
+    from ship_los_mpc.runner.graph import discovery_environment
     for name, value in discovery_environment(tmp_path / 'dds').items():
         monkeypatch.setenv(name, value)
     return domain

@@ -12,7 +12,7 @@ FORBIDDEN_MODULES = ('rclpy', 'std_msgs', 'nav_msgs', 'geometry_msgs', 'sensor_m
 
 
 def test_core_sources_import_no_ros_and_no_clock():
-    for path in sorted(CORE.glob('*.py')):
+    for path in sorted(CORE.rglob('*.py')):
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             names = []
@@ -21,13 +21,13 @@ def test_core_sources_import_no_ros_and_no_clock():
             elif isinstance(node, ast.ImportFrom) and node.module:
                 names = [node.module]
             for name in names:
-                assert name.split('.')[0] not in FORBIDDEN_MODULES, f'{path.name}: {name}'
+                assert name.split('.')[0] not in FORBIDDEN_MODULES, f'{path}: {name}'
 
 
 def test_importing_the_core_loads_no_ros_module():
     code = ('import sys, importlib, pkgutil, ship_los_mpc.core as c\n'
-            'for m in pkgutil.iter_modules(c.__path__):\n'
-            '    importlib.import_module("ship_los_mpc.core." + m.name)\n'
+            'for m in pkgutil.walk_packages(c.__path__, "ship_los_mpc.core."):\n'
+            '    importlib.import_module(m.name)\n'
             'bad = [m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosidl_runtime_py",'
             ' "nav_msgs", "std_msgs")]\n'
             'assert not bad, bad\n')

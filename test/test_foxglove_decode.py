@@ -26,12 +26,12 @@ from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk, StreamReader
 import numpy as np
 import pytest
-from ship_los_mpc import graph
+from ship_los_mpc import contract
+from ship_los_mpc.contract import CONTROLLER_STATUS, GUIDANCE_STATUS
 from ship_los_mpc.core.scenario import read_log_csv
-from ship_los_mpc.graph import (CONTROLLER_STATUS, discovery_environment, GUIDANCE_STATUS,
-                                run_graph)
 from ship_los_mpc.recording.reader import read_recording
 from ship_los_mpc.recording.writer import McapBagWriter
+from ship_los_mpc.runner.graph import discovery_environment, run_graph
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -110,7 +110,7 @@ def recorded(node, tmp_path_factory):
         for name, value in discovery_environment(root / 'dds').items():
             patch.setenv(name, value)
         code = run_graph(str(params), str(out), record=True, log=lines.append)
-    assert code == graph.EXIT_INCOMPLETE, lines
+    assert code == contract.EXIT_INCOMPLETE, lines
     return out
 
 

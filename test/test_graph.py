@@ -17,9 +17,10 @@ import uuid
 
 import numpy as np
 import pytest
-from ship_los_mpc import graph
+from ship_los_mpc import contract
 from ship_los_mpc.core.scenario import load_scenario, read_log_csv, run_offline
-from ship_los_mpc.graph import run_graph, time_limit_stamp
+from ship_los_mpc.runner import graph
+from ship_los_mpc.runner.graph import run_graph, time_limit_stamp
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -77,7 +78,7 @@ def test_lockstep_graph_reproduces_offline_simulate(marker, tmp_path):
     out = tmp_path / 'run'
     lines = []
     started = time.monotonic()
-    assert run_graph(str(params), str(out), log=lines.append) == graph.EXIT_OK, lines
+    assert run_graph(str(params), str(out), log=lines.append) == contract.EXIT_OK, lines
     wall = time.monotonic() - started
     offline = run_offline(load_scenario(params))
     assert offline.finished
@@ -96,7 +97,7 @@ def test_lockstep_graph_reproduces_offline_simulate(marker, tmp_path):
 def test_time_limit_ends_a_pid_run_like_simulate(marker, tmp_path):
     params = variant(tmp_path, 'pid_los.yaml', vessel_simulator={'time_limit': 12.0})
     out = tmp_path / 'run'
-    assert run_graph(str(params), str(out), log=lambda _: None) == graph.EXIT_INCOMPLETE
+    assert run_graph(str(params), str(out), log=lambda _: None) == contract.EXIT_INCOMPLETE
     offline = run_offline(load_scenario(params))
     logged = read_log_csv(out / 'trajectory.csv')
     assert_same_run(logged, offline.log)
@@ -112,7 +113,7 @@ def test_realtime_graph_follows_the_wall_clock(marker, tmp_path):
         'mode'] == 'lockstep'
     out = tmp_path / 'run'
     assert run_graph(str(params), str(out), realtime=True, log=lambda _: None) == \
-        graph.EXIT_INCOMPLETE
+        contract.EXIT_INCOMPLETE
     assert 'realtime: model' in (out / 'logs' / 'vessel_simulator.log').read_text()
     logged = read_log_csv(out / 'trajectory.csv')
     # Every step is there and the controller answered them.
@@ -129,7 +130,7 @@ def test_lockstep_loop_time_is_measured(marker, tmp_path):
     params = variant(tmp_path, 'paper_fixed_los.yaml',
                      vessel_simulator={'time_limit': 4.0, 'real_time_factor': 8.0})
     out = tmp_path / 'run'
-    assert run_graph(str(params), str(out), log=lambda _: None) == graph.EXIT_INCOMPLETE
+    assert run_graph(str(params), str(out), log=lambda _: None) == contract.EXIT_INCOMPLETE
     assert 'lockstep: model' in (out / 'logs' / 'vessel_simulator.log').read_text()
     metrics = json.loads((out / 'metrics.json').read_text())
     # The same 8 steps unpaced: far below the 0.5 s of the realtime run above.
@@ -140,7 +141,7 @@ def test_bad_file_is_refused_before_any_process_starts(marker, tmp_path):
     params = variant(tmp_path, 'paper_fixed_los.yaml', mpc_controller={'horizon': 0})
     lines = []
     assert run_graph(str(params), str(tmp_path / 'run'), log=lines.append) == \
-        graph.EXIT_CONFIG
+        contract.EXIT_CONFIG
     assert 'horizon' in lines[-1]
     assert not (tmp_path / 'run').exists()
 
@@ -150,7 +151,7 @@ def test_node_refusing_its_configuration_fails_the_run(marker, tmp_path):
     params = variant(tmp_path, 'paper_fixed_los.yaml', mcap_recorder={'flush_interval': -1.0})
     out = tmp_path / 'run'
     lines = []
-    assert run_graph(str(params), str(out), record=True, log=lines.append) == graph.EXIT_CONFIG
+    assert run_graph(str(params), str(out), record=True, log=lines.append) == contract.EXIT_CONFIG
     assert 'mcap_recorder refused its configuration' in lines[-1]
     assert 'flush_interval' in (out / 'logs' / 'mcap_recorder.log').read_text()
 
@@ -158,15 +159,16 @@ def test_node_refusing_its_configuration_fails_the_run(marker, tmp_path):
 def test_loader_refuses_what_the_nodes_would_refuse(tmp_path):
     params = variant(tmp_path, 'paper_fixed_los.yaml', mpc_controller={'stale_timeout': 0.25})
     lines = []
-    assert run_graph(str(params), str(tmp_path / 'run'), log=lines.append) == graph.EXIT_CONFIG
+    assert run_graph(str(params), str(tmp_path / 'run'), log=lines.append) == contract.EXIT_CONFIG
     assert 'mpc_controller.stale_timeout' in lines[-1]
 
 
 def test_sigint_stops_every_node(marker, tmp_path):
     out = tmp_path / 'run'
     runner = subprocess.Popen(
-        [sys.executable, '-m', 'ship_los_mpc.graph', str(REPO / 'config' / 'paper_fixed_los.yaml'),
-         '--out', str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        [sys.executable, '-m', 'ship_los_mpc.runner.graph',
+         str(REPO / 'config' / 'paper_fixed_los.yaml'), '--out', str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         line = runner.stdout.readline()
         assert 'graph started' in line, line
@@ -181,7 +183,7 @@ def test_sigint_stops_every_node(marker, tmp_path):
     finally:
         if runner.poll() is None:
             runner.kill()
-    assert runner.returncode == graph.EXIT_INTERRUPTED, output
+    assert runner.returncode == contract.EXIT_INTERRUPTED, output
     assert 'interrupted by SIGINT' in output
     assert processes_with(marker) == []
     # What ran before the interruption is kept.
@@ -190,9 +192,9 @@ def test_sigint_stops_every_node(marker, tmp_path):
 
 def test_nodes_die_with_a_killed_runner(marker, tmp_path):
     runner = subprocess.Popen(
-        [sys.executable, '-m', 'ship_los_mpc.graph', str(REPO / 'config' / 'paper_fixed_los.yaml'),
-         '--out', str(tmp_path / 'run')], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        text=True)
+        [sys.executable, '-m', 'ship_los_mpc.runner.graph',
+         str(REPO / 'config' / 'paper_fixed_los.yaml'), '--out', str(tmp_path / 'run')],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         assert 'graph started' in runner.stdout.readline()
         runner.kill()

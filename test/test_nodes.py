@@ -28,11 +28,11 @@ from ship_los_mpc.core.guidance import LosGuidance, Route
 from ship_los_mpc.core.reference import path_errors, relative_reference
 from ship_los_mpc.core.settings import ControllerConfig, SimulatorConfig
 from ship_los_mpc.core.vessel import load_vessel, VesselSimulator
-from ship_los_mpc.graph import executable_command
 from ship_los_mpc.nodes.common import LATCHED_QOS, pose_stamped
 from ship_los_mpc.nodes.los_guidance import LosGuidanceNode
 from ship_los_mpc.nodes.mpc_controller import MpcControllerNode
 from ship_los_mpc.nodes.vessel_simulator import VesselSimulatorNode
+from ship_los_mpc.runner.graph import executable_command
 from std_msgs.msg import Bool, Float64
 import yaml
 

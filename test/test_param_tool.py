@@ -5,14 +5,14 @@ import sys
 import time
 
 import pytest
-from ship_los_mpc.graph import executable_command
+from ship_los_mpc.runner.graph import executable_command
 import yaml
 
 pytestmark = pytest.mark.ros
 
 
 def param(*args, timeout=20.0):
-    return subprocess.run([sys.executable, '-m', 'ship_los_mpc.cli', 'param', *args],
+    return subprocess.run([sys.executable, '-m', 'ship_los_mpc.tools.cli', 'param', *args],
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -23,9 +23,10 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2.metadata import parse_qos
 
+from ship_los_mpc.contract import GRAPH_TOPICS
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.recording import msgdefs
-from ship_los_mpc.recording.config import build_recorder_config, GRAPH_TOPICS, RecorderConfig
+from ship_los_mpc.recording.config import build_recorder_config, RecorderConfig
 from ship_los_mpc.recording.msgdefs import DELIMITER, get_message_definition, \
     MessageDefinitionError
 from ship_los_mpc.recording.reader import read_recording, RecordingReadError

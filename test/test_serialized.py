@@ -15,12 +15,13 @@ import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from ship_los_mpc import frames
+from ship_los_mpc.contract import seconds_to_nanoseconds
 from ship_los_mpc.core.config import build
 from ship_los_mpc.core.guidance import LosGuidance, Route
 from ship_los_mpc.core.settings import SimulatorConfig
 from ship_los_mpc.core.vessel import load_vessel, VesselSimulator
 from ship_los_mpc.nodes.common import header, LATCHED_QOS, nanoseconds_to_stamp, \
-    ned_of_pose, pose_msg, pose_stamped, pose_values, seconds_to_nanoseconds
+    ned_of_pose, pose_msg, pose_stamped, pose_values
 from ship_los_mpc.nodes.los_guidance import LosGuidanceNode
 from ship_los_mpc.nodes.mpc_controller import path_template
 from ship_los_mpc.nodes.serialized import CdrTemplate, placeholder, placeholder_pose, \

@@ -1,7 +1,7 @@
 """
 Benchmarks 3-5: the node graph in lockstep, realtime latency, the MCAP recorder.
 
-They drive the real graph through :func:`ship_los_mpc.graph.run_graph` (separate processes,
+They drive the real graph through :func:`ship_los_mpc.runner.graph.run_graph` (separate processes,
 DDS), with parameter files derived from the shipped ones in a temporary folder.
 
 - ``bench graph``: the paper route in lockstep, three runs: wall time of the run and of
@@ -249,7 +249,7 @@ def compare_logs(offline: Mapping[str, np.ndarray], graph: Mapping[str, np.ndarr
 
 
 def _run_graph(params: Path, out_dir: Path, **options) -> tuple[int, float]:
-    from ship_los_mpc.graph import run_graph
+    from ship_los_mpc.runner.graph import run_graph
     start = time.perf_counter()
     code = run_graph(str(params), str(out_dir), log=lambda line: None, **options)
     return code, time.perf_counter() - start
@@ -296,7 +296,7 @@ def _cli_command() -> list[str]:
     script = Path(sys.executable).parent / 'ship-los-mpc'
     if script.is_file():
         return [str(script)]
-    return [sys.executable, '-m', 'ship_los_mpc.cli']
+    return [sys.executable, '-m', 'ship_los_mpc.tools.cli']
 
 
 def _timed_cli(path: Path, out_dir: Path, *options: str) -> float:
@@ -424,7 +424,7 @@ class _Probe:
 @contextlib.contextmanager
 def _discovery(folder: Path):
     """Give participants created inside the graph's discovery profile (as run_graph does)."""
-    from ship_los_mpc.graph import discovery_environment, environment
+    from ship_los_mpc.runner.graph import discovery_environment, environment
     with environment(discovery_environment(folder)) as variables:
         yield variables
 
@@ -515,7 +515,7 @@ def count_messages(path: Path) -> tuple[Counter, bool]:
 
 def _recorder_throughput(folder: Path, rate: float, count: int) -> tuple[int, int, float]:
     """Publish ``count`` Odometry messages at ``rate`` to a lone recorder; return counts."""
-    from ship_los_mpc.graph import node_command, NodeSpec
+    from ship_los_mpc.runner.graph import node_command, NodeSpec
     import rclpy
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy

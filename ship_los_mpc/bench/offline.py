@@ -15,8 +15,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ship_los_mpc.bench.common import config_file, ms, Stats, table
-from ship_los_mpc.cli import PAPER_RUNS
-from ship_los_mpc.core.scenario import load_scenario, run_offline, Scenario
+from ship_los_mpc.core.scenario import load_scenario, PAPER_RUNS, run_offline, Scenario
 
 
 def with_time_limit(scenario: Scenario, time_limit: Optional[float]) -> Scenario:

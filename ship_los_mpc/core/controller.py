@@ -14,7 +14,8 @@ from __future__ import annotations
 import threading
 from typing import Optional
 
-from ship_los_mpc.core.mpc import ControlInput, ControlResult, LosMpc, MPC_MODES
+from ship_los_mpc.core.control_types import ControlInput, ControlResult
+from ship_los_mpc.core.mpc import LosMpc, MPC_MODES
 from ship_los_mpc.core.pid import PidHeadingAutopilot
 from ship_los_mpc.core.settings import ControllerConfig
 

@@ -21,7 +21,8 @@ import threading
 from typing import Optional
 
 from ship_los_mpc.core.angles import wrap_to_pi
-from ship_los_mpc.core.mpc import bounded_step, ControlInput, ControlResult, hold_delta
+from ship_los_mpc.core.control_types import bounded_step, ControlInput, ControlResult, \
+    hold_delta
 from ship_los_mpc.core.settings import ControllerConfig
 
 

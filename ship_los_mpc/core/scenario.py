@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+import sys
 from typing import Any, Mapping
 
 import numpy as np
@@ -39,6 +40,23 @@ OTHER_SECTIONS = ('mcap_recorder',)
 LOG_COLUMNS = ('t', 'north', 'east', 'psi', 'u', 'v', 'r', 'delta', 'delta_cmd', 'e',
                'psi_bar', 'psi_bar_ref', 'l_bar', 'segment', 'finished', 'solve_time',
                'iterations', 'status', 'fallback')
+
+
+#: The paper's two studies: (parameter file, label) in the order of the report.
+PAPER_RUNS = (
+    ('paper_fixed_los.yaml', 'LOS-MPC, fixed lookahead (30 deg)'),
+    ('paper_non_los.yaml', 'non-LOS MPC (30 deg)'),
+    ('paper_fixed_los_tight.yaml', 'fixed LOS (10 deg, 10 deg/s)'),
+    ('paper_variable_los_tight.yaml', 'variable LOS (10 deg, 10 deg/s)'),
+)
+
+
+def config_dir() -> Path:
+    """Return the folder of the shipped parameter files (source tree or install share)."""
+    source = Path(__file__).resolve().parent.parent.parent / 'config'
+    if source.is_dir():
+        return source
+    return Path(sys.prefix) / 'share' / 'ship_los_mpc' / 'config'
 
 
 @dataclass(frozen=True)

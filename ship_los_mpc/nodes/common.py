@@ -24,24 +24,15 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from ship_los_mpc import frames
+from ship_los_mpc.contract import EXIT_CONFIG, MAP_FRAME, nanoseconds_to_sec_nanosec, \
+    PARENT_PID_ENV
 from ship_los_mpc.core.config import ConfigError, iter_items
 from ship_los_mpc.core.settings import SharedConfig, SimulatorConfig
 from ship_los_mpc.core.vessel import load_vessel, VesselModel
 from std_msgs.msg import Header
 
-#: Frame ids of REP 103 / REP 105 used on every topic.
-MAP_FRAME = 'map'
-BASE_FRAME = 'base_link'
-
-#: Exit code of a node whose configuration is refused at start-up.
-EXIT_CONFIG = 2
-
 #: Raised by rclpy.init for arguments rcl refuses (a parameter file it cannot read).
 RCLError = _rclpy.RCLError
-
-#: Environment variable set by the graph runner: the child asks the kernel to send it
-#: SIGTERM when the runner dies, so even a killed runner leaves no stray nodes.
-PARENT_PID_ENV = 'SHIP_LOS_MPC_PARENT_PID'
 
 #: Longest wait of one executor pass, s: the spin loop checks for a stop request after it.
 SPIN_WAIT = 0.1
@@ -181,20 +172,10 @@ def configured_vessel(shared: SharedConfig) -> VesselModel:
                           f'{error}') from None
 
 
-def stamp_to_nanoseconds(stamp: TimeMsg) -> int:
-    """Return a builtin_interfaces/Time as integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def nanoseconds_to_stamp(nanoseconds: int) -> TimeMsg:
     """Return integer nanoseconds as a builtin_interfaces/Time."""
-    sec, nanosec = divmod(int(nanoseconds), 1_000_000_000)
+    sec, nanosec = nanoseconds_to_sec_nanosec(nanoseconds)
     return TimeMsg(sec=sec, nanosec=nanosec)
-
-
-def seconds_to_nanoseconds(seconds: float) -> int:
-    """Return a time in seconds as integer nanoseconds (rounded)."""
-    return int(round(seconds * 1e9))
 
 
 def quaternion_msg(psi: float) -> Quaternion:

@@ -27,12 +27,16 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from ship_los_mpc import contract as c
 from ship_los_mpc import frames
+from ship_los_mpc.contract import diagnostic_bool, GuidanceKey as K, MAP_FRAME, \
+    stamp_to_nanoseconds
+from ship_los_mpc.contract import diagnostic_number as _number
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.guidance import LosGuidance, Route, RouteError
 from ship_los_mpc.core.settings import GuidanceConfig
-from ship_los_mpc.nodes.common import all_finite, header, LATCHED_QOS, MAP_FRAME, \
-    ned_of_pose, plausible_odometry, pose_stamped, pose_values, run_node, STREAM_QOS
+from ship_los_mpc.nodes.common import all_finite, header, LATCHED_QOS, ned_of_pose, \
+    plausible_odometry, pose_stamped, pose_values, run_node, STREAM_QOS
 from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.nodes.serialized import CdrTemplate, placeholder, placeholder_pose, \
     PLACEHOLDER_STAMP, POSE_VALUES
@@ -43,8 +47,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 CIRCLE_POINTS = 25
 #: Items whose change rebuilds the route.
 ROUTE_ITEMS = ('route_north', 'route_east', 'acceptance_radius')
-#: Name of the guidance status in diagnostics.
-STATUS_NAME = 'los_guidance: route'
 
 
 def build_route(config: GuidanceConfig) -> Route:
@@ -74,14 +76,10 @@ def _check_route(configs) -> None:
     build_route(configs[GuidanceConfig])
 
 
-def _number(value: float) -> str:
-    return repr(float(value))
-
-
 class LosGuidanceNode(Node):
     """LOS guidance along a waypoint route."""
 
-    node_name = 'los_guidance'
+    node_name = c.LOS_GUIDANCE
 
     def __init__(self, **kwargs) -> None:
         super().__init__(self.node_name, **kwargs)
@@ -102,19 +100,19 @@ class LosGuidanceNode(Node):
             header=header(PLACEHOLDER_STAMP), pose=placeholder_pose()), 1, POSE_VALUES)
         self._markers_template = None
 
-        self._path_pub = self.create_publisher(Path, 'guidance/path', LATCHED_QOS)
-        self._complete_pub = self.create_publisher(Bool, 'guidance/route_complete',
+        self._path_pub = self.create_publisher(Path, c.GUIDANCE_PATH, LATCHED_QOS)
+        self._complete_pub = self.create_publisher(Bool, c.ROUTE_COMPLETE,
                                                    LATCHED_QOS)
-        self._markers_pub = self.create_publisher(MarkerArray, 'guidance/markers',
+        self._markers_pub = self.create_publisher(MarkerArray, c.GUIDANCE_MARKERS,
                                                   LATCHED_QOS)
-        self._error_pub = self.create_publisher(Float64, 'guidance/cross_track_error',
+        self._error_pub = self.create_publisher(Float64, c.CROSS_TRACK_ERROR,
                                                 STREAM_QOS)
-        self._segment_pub = self.create_publisher(PoseStamped, 'guidance/active_segment',
+        self._segment_pub = self.create_publisher(PoseStamped, c.ACTIVE_SEGMENT,
                                                   STREAM_QOS)
-        self._los_pub = self.create_publisher(PoseStamped, 'guidance/los_point', STREAM_QOS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', STREAM_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STREAM_QOS)
-        self.create_subscription(Path, 'guidance/waypoints', self._on_waypoints, STREAM_QOS)
+        self._los_pub = self.create_publisher(PoseStamped, c.LOS_POINT, STREAM_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, c.DIAGNOSTICS, STREAM_QOS)
+        self.create_subscription(Odometry, c.ODOM, self._on_odom, STREAM_QOS)
+        self.create_subscription(Path, c.GUIDANCE_WAYPOINTS, self._on_waypoints, STREAM_QOS)
         self._publish_route(self.get_clock().now().to_msg())
         route = self._guidance.route
         self.get_logger().info(f'route of {route.waypoints.shape[0]} waypoints, R = '
@@ -186,8 +184,8 @@ class LosGuidanceNode(Node):
         if out.finished and not self._complete:
             self._complete = True
             self._complete_pub.publish(Bool(data=True))
-            self.get_logger().info(f'route complete at t = {stamp.sec + stamp.nanosec * 1e-9:.3f}'
-                                   f' s')
+            self.get_logger().info('route complete at t = '
+                                   f'{stamp_to_nanoseconds(stamp) * 1e-9:.3f} s')
         if out.switched:
             self.get_logger().info(f'switched to segment {out.segment}')
         route = self._guidance.route
@@ -199,18 +197,18 @@ class LosGuidanceNode(Node):
             stamp, pose_values(out.los_point[0], out.los_point[1], out.psi_ref)))
         self._error_pub.publish(Float64(data=out.e))
         values = {
-            'segment': str(out.segment), 'segment_count': str(route.segment_count),
-            'finished': str(out.finished).lower(), 'e': _number(out.e),
-            'psi_bar': _number(out.psi_bar), 'psi_bar_ref': _number(out.psi_bar_ref),
-            'psi_path': _number(out.psi_path), 'along_track': _number(out.along_track),
-            'distance_to_waypoint': _number(out.distance_to_waypoint),
-            'lookahead': _number(self._guidance.lookahead), 'los_law': self._guidance.law}
+            K.SEGMENT: str(out.segment), K.SEGMENT_COUNT: str(route.segment_count),
+            K.FINISHED: diagnostic_bool(out.finished), K.E: _number(out.e),
+            K.PSI_BAR: _number(out.psi_bar), K.PSI_BAR_REF: _number(out.psi_bar_ref),
+            K.PSI_PATH: _number(out.psi_path), K.ALONG_TRACK: _number(out.along_track),
+            K.DISTANCE_TO_WAYPOINT: _number(out.distance_to_waypoint),
+            K.LOOKAHEAD: _number(self._guidance.lookahead), K.LOS_LAW: self._guidance.law}
         message = ('route complete' if out.finished
                    else f'segment {out.segment} of {route.segment_count}')
         self._diag_pub.publish(DiagnosticArray(header=header(stamp), status=[DiagnosticStatus(
-            level=DiagnosticStatus.OK, name=STATUS_NAME, message=message,
-            hardware_id='ship_los_mpc', values=[KeyValue(key=k, value=v)
-                                                for k, v in values.items()])]))
+            level=DiagnosticStatus.OK, name=c.GUIDANCE_STATUS, message=message,
+            hardware_id=c.HARDWARE_ID, values=[KeyValue(key=k, value=v)
+                                               for k, v in values.items()])]))
         self._markers_pub.publish(self._markers_template.fill(stamp, (
             *frames.ned_to_enu_position(north, east),
             *frames.ned_to_enu_position(*out.los_point))))

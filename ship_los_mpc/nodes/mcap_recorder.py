@@ -44,8 +44,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from ship_los_mpc.contract import CLOCK, EXIT_CONFIG, EXIT_WRITE_ERROR, MCAP_RECORDER
 from ship_los_mpc.core.config import ConfigError, iter_items
-from ship_los_mpc.nodes.common import die_with_parent, ensure_environment, EXIT_CONFIG
+from ship_los_mpc.nodes.common import die_with_parent, ensure_environment
 from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
     to_parameter_value
 from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory, \
@@ -56,12 +57,10 @@ from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefini
     MessageDefinitionError
 from ship_los_mpc.recording.writer import McapBagWriter, QosProfile, RecordingError
 
-NODE_NAME = 'mcap_recorder'
-#: Exit status after a write error (disk full, permission, existing output).
-EXIT_WRITE_ERROR = 1
+NODE_NAME = MCAP_RECORDER
 #: Topics subscribed best effort whatever the publishers offer (rosbag2 and rclpy's own
 #: time source take /clock best effort).
-BEST_EFFORT_TOPICS = ('/clock',)
+BEST_EFFORT_TOPICS = (CLOCK,)
 #: Queue depth of the /clock subscription that maps reception times to sim time: every
 #: sample must survive until the next callback drains the queue, also while backlogged.
 CLOCK_QUEUE_DEPTH = 1000
@@ -165,7 +164,7 @@ class McapRecorder(Node):
         try:
             # Always subscribed: use_sim_time may be switched on at run time.
             self._clock_subscription = self.create_subscription(
-                ClockMsg, '/clock', self._on_clock,
+                ClockMsg, CLOCK, self._on_clock,
                 QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
                 raw=True)
             # Flushing and discovery run on the wall clock: with use_sim_time, a sim-time
@@ -317,7 +316,7 @@ class McapRecorder(Node):
         history = self._clock_history
         drain_clock = self._drain_clock
         sim_time = self._sim_time
-        is_clock = topic == '/clock'
+        is_clock = topic == CLOCK
         last_sequence = self._last_sequence
         single_publisher = self._single_publisher
         dropped = self._dropped

@@ -45,15 +45,18 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from ship_los_mpc import contract as c
 from ship_los_mpc import frames
+from ship_los_mpc.contract import ControllerKey as K, diagnostic_bool
+from ship_los_mpc.contract import diagnostic_number as _number, seconds_to_nanoseconds, \
+    stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.controller import ControlInput, Controller
 from ship_los_mpc.core.reference import path_errors, predicted_positions, \
     relative_reference
 from ship_los_mpc.core.settings import check_controller_timing, ControllerConfig, SharedConfig
 from ship_los_mpc.nodes.common import all_finite, configured_vessel, header, LATCHED_QOS, \
-    nanoseconds_to_stamp, ned_of_pose, plausible_odometry, pose_values, run_node, \
-    seconds_to_nanoseconds, stamp_to_nanoseconds, STREAM_QOS
+    nanoseconds_to_stamp, ned_of_pose, plausible_odometry, pose_values, run_node, STREAM_QOS
 from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.nodes.serialized import CdrTemplate, placeholder_pose, PLACEHOLDER_STAMP, \
     POSE_VALUES
@@ -61,12 +64,8 @@ from std_msgs.msg import Bool, Float64
 
 #: Rudder angle commanded when the controller cannot or must not act, rad (midships).
 SAFE_RUDDER = 0.0
-#: Name of the rudder joint in joint_states.
-RUDDER_JOINT = 'rudder'
 #: Most stamps whose partial inputs are kept while waiting for the rest.
 MAX_PENDING_STAMPS = 64
-#: Name of the controller status in diagnostics.
-STATUS_NAME = 'mpc_controller: control'
 #: Input parts needed to act.
 PARTS = ('odom', 'rudder', 'segment', 'los')
 #: Marks a part that arrived but cannot be used.
@@ -81,10 +80,6 @@ def _check_timeout(configs) -> None:
     check_controller_timing(configs[SharedConfig], configs[ControllerConfig])
 
 
-def _number(value: float) -> str:
-    return repr(float(value))
-
-
 def path_template(count: int) -> CdrTemplate:
     """Return the serialised nav_msgs/Path of ``count`` poses, to fill with stamp and poses."""
     return CdrTemplate(Path(header=header(PLACEHOLDER_STAMP), poses=[PoseStamped(
@@ -95,7 +90,7 @@ def path_template(count: int) -> CdrTemplate:
 class MpcControllerNode(Node):
     """Path-following controller: LOS-MPC or PID heading autopilot."""
 
-    node_name = 'mpc_controller'
+    node_name = c.MPC_CONTROLLER
 
     def __init__(self, **kwargs) -> None:
         super().__init__(self.node_name, **kwargs)
@@ -117,18 +112,18 @@ class MpcControllerNode(Node):
         self._clock_warned = False
         self._path_templates: dict[int, CdrTemplate] = {}
 
-        self._command_pub = self.create_publisher(Float64, 'rudder/command', STREAM_QOS)
-        self._path_pub = self.create_publisher(Path, 'mpc/predicted_path', STREAM_QOS)
-        self._l_bar_pub = self.create_publisher(Float64, 'mpc/los_parameter', STREAM_QOS)
-        self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', STREAM_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom, STREAM_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_states,
+        self._command_pub = self.create_publisher(Float64, c.RUDDER_COMMAND, STREAM_QOS)
+        self._path_pub = self.create_publisher(Path, c.PREDICTED_PATH, STREAM_QOS)
+        self._l_bar_pub = self.create_publisher(Float64, c.LOS_PARAMETER, STREAM_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, c.DIAGNOSTICS, STREAM_QOS)
+        self.create_subscription(Odometry, c.ODOM, self._on_odom, STREAM_QOS)
+        self.create_subscription(JointState, c.JOINT_STATES, self._on_joint_states,
                                  STREAM_QOS)
-        self.create_subscription(PoseStamped, 'guidance/active_segment', self._on_segment,
+        self.create_subscription(PoseStamped, c.ACTIVE_SEGMENT, self._on_segment,
                                  STREAM_QOS)
-        self.create_subscription(PoseStamped, 'guidance/los_point', self._on_los_point,
+        self.create_subscription(PoseStamped, c.LOS_POINT, self._on_los_point,
                                  STREAM_QOS)
-        self.create_subscription(Bool, 'guidance/route_complete', self._on_route_complete,
+        self.create_subscription(Bool, c.ROUTE_COMPLETE, self._on_route_complete,
                                  LATCHED_QOS)
         self.create_timer(self._period, self._check_stale)
         self.get_logger().info(f'mode {self._config.mode}, horizon {self._config.horizon}, '
@@ -198,9 +193,9 @@ class MpcControllerNode(Node):
         self._store(msg.header.stamp, 'odom', value)
 
     def _on_joint_states(self, msg: JointState) -> None:
-        if RUDDER_JOINT not in msg.name:
+        if c.RUDDER_JOINT not in msg.name:
             return
-        index = list(msg.name).index(RUDDER_JOINT)
+        index = list(msg.name).index(c.RUDDER_JOINT)
         value = msg.position[index] if index < len(msg.position) else math.nan
         self._store(msg.header.stamp, 'rudder', value if all_finite(value) else INVALID)
 
@@ -315,12 +310,12 @@ class MpcControllerNode(Node):
         else:
             level, message = DiagnosticStatus.OK, result.status
         self._publish_diagnostics(stamp, level, message, {
-            'status': result.status, 'iterations': str(int(result.iterations)),
-            'solve_time': _number(result.solve_time), 'fallback': result.fallback,
-            'e': _number(e), 'psi_bar': _number(psi_bar), 'psi_bar_ref': _number(psi_bar_ref),
-            'delta_applied': _number(parts['rudder']), 'delta_command': _number(delta),
-            'l_bar': _number(l_bar),
-            'predicted': 'true' if result.predicted is not None else 'false'},
+            K.STATUS: result.status, K.ITERATIONS: str(int(result.iterations)),
+            K.SOLVE_TIME: _number(result.solve_time), K.FALLBACK: result.fallback,
+            K.E: _number(e), K.PSI_BAR: _number(psi_bar), K.PSI_BAR_REF: _number(psi_bar_ref),
+            K.DELTA_APPLIED: _number(parts['rudder']), K.DELTA_COMMAND: _number(delta),
+            K.L_BAR: _number(l_bar),
+            K.PREDICTED: diagnostic_bool(result.predicted is not None)},
             self._input_age(ns))
         self._l_bar_pub.publish(Float64(data=l_bar))
         if result.predicted is not None:
@@ -348,8 +343,8 @@ class MpcControllerNode(Node):
         if level != DiagnosticStatus.OK:
             self.get_logger().warning(message, throttle_duration_sec=5.0)
         self._publish_diagnostics(nanoseconds_to_stamp(ns), level, message, {
-            'status': status, 'iterations': '0', 'solve_time': 'nan', 'fallback': 'midships',
-            'delta_command': _number(SAFE_RUDDER)},
+            K.STATUS: status, K.ITERATIONS: '0', K.SOLVE_TIME: 'nan', K.FALLBACK: 'midships',
+            K.DELTA_COMMAND: _number(SAFE_RUDDER)},
             self._input_age(ns) if input_age is None else input_age)
 
     def _check_stale(self) -> None:
@@ -364,9 +359,9 @@ class MpcControllerNode(Node):
         self.get_logger().warning(message, throttle_duration_sec=5.0)
         self._publish_command(SAFE_RUDDER)
         self._publish_diagnostics(nanoseconds_to_stamp(now), DiagnosticStatus.ERROR, message,
-                                  {'status': 'stale_input', 'iterations': '0',
-                                   'solve_time': 'nan', 'fallback': 'midships',
-                                   'delta_command': _number(SAFE_RUDDER)}, age)
+                                  {K.STATUS: 'stale_input', K.ITERATIONS: '0',
+                                   K.SOLVE_TIME: 'nan', K.FALLBACK: 'midships',
+                                   K.DELTA_COMMAND: _number(SAFE_RUDDER)}, age)
 
     # Output ------------------------------------------------------------------------------
 
@@ -384,13 +379,13 @@ class MpcControllerNode(Node):
 
     def _publish_diagnostics(self, stamp, level: int, message: str, values: dict[str, str],
                              input_age: float) -> None:
-        values = {'mode': self._config.mode, **values,
-                  'delta_max': _number(self._config.delta_max),
-                  'control_period': _number(self._period),
-                  'input_age': _number(input_age),
-                  'route_complete': str(self._route_complete).lower()}
+        values = {K.MODE: self._config.mode, **values,
+                  K.DELTA_MAX: _number(self._config.delta_max),
+                  K.CONTROL_PERIOD: _number(self._period),
+                  K.INPUT_AGE: _number(input_age),
+                  K.ROUTE_COMPLETE: diagnostic_bool(self._route_complete)}
         self._diag_pub.publish(DiagnosticArray(header=header(stamp), status=[DiagnosticStatus(
-            level=level, name=STATUS_NAME, message=message, hardware_id='ship_los_mpc',
+            level=level, name=c.CONTROLLER_STATUS, message=message, hardware_id=c.HARDWARE_ID,
             values=[KeyValue(key=k, value=v) for k, v in values.items()])]))
 
 

@@ -36,12 +36,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from ship_los_mpc import contract as c
 from ship_los_mpc import frames
+from ship_los_mpc.contract import BASE_FRAME, MAP_FRAME, seconds_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.settings import SharedConfig, SimulatorConfig
 from ship_los_mpc.core.vessel import VesselSimulator
-from ship_los_mpc.nodes.common import BASE_FRAME, configured_vessel, header, MAP_FRAME, \
-    nanoseconds_to_stamp, pose_msg, pose_values, run_node, seconds_to_nanoseconds, STREAM_QOS
+from ship_los_mpc.nodes.common import configured_vessel, header, nanoseconds_to_stamp, \
+    pose_msg, pose_values, run_node, STREAM_QOS
 from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.nodes.serialized import CdrTemplate, placeholder, placeholder_pose, \
     PLACEHOLDER_STAMP, POSE_VALUES, SerializedPath
@@ -60,8 +62,6 @@ TRACK_PERIOD = 1.0
 TRACK_MAX_POSES = 5000
 #: Hull breadth over length of the outline drawn when the model gives no breadth.
 HULL_BREADTH_RATIO = 0.24
-#: Name of the rudder joint in joint_states.
-RUDDER_JOINT = 'rudder'
 #: Commands beyond a right angle are no rudder angle at all (corrupt messages): ignored,
 #: rad. Commands between the actuator's limit and this are saturated by the actuator.
 ABSURD_COMMAND = 0.5 * math.pi
@@ -109,7 +109,7 @@ def odometry_template(config: SimulatorConfig) -> CdrTemplate:
 class VesselSimulatorNode(Node):
     """Simulate the vessel; publish clock, odometry, rudder state and scene topics."""
 
-    node_name = 'vessel_simulator'
+    node_name = c.VESSEL_SIMULATOR
 
     def __init__(self, **kwargs) -> None:
         super().__init__(self.node_name, **kwargs)
@@ -142,7 +142,7 @@ class VesselSimulatorNode(Node):
             scale=Vector3(x=0.03 * model.length), color=ColorRGBA(r=0.1, g=0.4, b=0.9, a=1.0)),
             1, POSE_VALUES)
         self._joint_template = CdrTemplate(JointState(
-            header=header(PLACEHOLDER_STAMP, BASE_FRAME), name=[RUDDER_JOINT],
+            header=header(PLACEHOLDER_STAMP, BASE_FRAME), name=[c.RUDDER_JOINT],
             position=[placeholder(0)], velocity=[placeholder(1)]), 1, 2)
         self._odom_template = None
         self._odom_config = None
@@ -150,13 +150,13 @@ class VesselSimulatorNode(Node):
         self._track = SerializedPath(MAP_FRAME, TRACK_MAX_POSES)
         self._step_index = 0
 
-        self._clock_pub = self.create_publisher(ClockMsg, '/clock', STREAM_QOS)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
-        self._pose_pub = self.create_publisher(PoseStamped, 'vessel/pose', STREAM_QOS)
-        self._track_pub = self.create_publisher(Path, 'vessel/track', STREAM_QOS)
-        self._hull_pub = self.create_publisher(Marker, 'vessel/hull', STREAM_QOS)
-        self.create_subscription(Float64, 'rudder/command', self._on_command, STREAM_QOS)
+        self._clock_pub = self.create_publisher(ClockMsg, c.CLOCK, STREAM_QOS)
+        self._odom_pub = self.create_publisher(Odometry, c.ODOM, STREAM_QOS)
+        self._joint_pub = self.create_publisher(JointState, c.JOINT_STATES, STREAM_QOS)
+        self._pose_pub = self.create_publisher(PoseStamped, c.VESSEL_POSE, STREAM_QOS)
+        self._track_pub = self.create_publisher(Path, c.VESSEL_TRACK, STREAM_QOS)
+        self._hull_pub = self.create_publisher(Marker, c.VESSEL_HULL, STREAM_QOS)
+        self.create_subscription(Float64, c.RUDDER_COMMAND, self._on_command, STREAM_QOS)
 
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._command = 0.0

@@ -16,6 +16,8 @@ from __future__ import annotations
 from bisect import bisect_right
 import struct
 
+from ship_los_mpc.contract import NANOSECONDS_PER_SECOND
+
 #: Default number of /clock samples kept (at 100 Hz sim time run 50x faster than real
 #: time, 2 s of wall clock).
 DEFAULT_CAPACITY = 10000
@@ -44,7 +46,7 @@ def clock_ns_from_cdr(data: bytes) -> int:
     # Byte 1 of the encapsulation header: odd for little endian (CDR_LE, PL_CDR_LE, ...).
     layout = _TIME_LE if data[1] & 1 else _TIME_BE
     sec, nanosec = layout.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
+    return sec * NANOSECONDS_PER_SECOND + nanosec
 
 
 class ClockHistory:

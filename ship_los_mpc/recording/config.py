@@ -13,15 +13,9 @@ from dataclasses import dataclass
 import re
 from typing import Any, Mapping
 
+from ship_los_mpc.contract import GRAPH_TOPICS
 from ship_los_mpc.core.config import check, coerce, ConfigError, item, iter_items
 
-#: Every topic of the node graph (docs/topics.md), relative names as the nodes use them.
-GRAPH_TOPICS = (
-    '/clock', 'odom', 'joint_states', 'vessel/pose', 'vessel/track', 'vessel/hull',
-    'rudder/command', 'guidance/path', 'guidance/waypoints', 'guidance/cross_track_error',
-    'guidance/active_segment', 'guidance/los_point', 'guidance/route_complete',
-    'guidance/markers', 'mpc/predicted_path', 'mpc/los_parameter', 'diagnostics',
-)
 COMPRESSION_CHOICES = ('zstd', 'lz4', 'none')
 #: Items whose value is an array of strings (validated by :func:`check_topics`).
 STRING_ARRAY_ITEMS = ('topics',)
@@ -106,5 +100,5 @@ def build_recorder_config(values: Mapping[str, Any], prefix: str = '') -> Record
     return config
 
 
-__all__ = ['COMPRESSION_CHOICES', 'GRAPH_TOPICS', 'RecorderConfig', 'STRING_ARRAY_ITEMS',
+__all__ = ['COMPRESSION_CHOICES', 'RecorderConfig', 'STRING_ARRAY_ITEMS',
            'build_recorder_config', 'check_topics']

@@ -7,26 +7,8 @@ import json
 from pathlib import Path
 import sys
 
+from ship_los_mpc.contract import EXIT_CONFIG, EXIT_FILE_ERROR
 from ship_los_mpc.core.config import ConfigError
-
-#: Exit code when a file or folder cannot be read or written (read-only, disk full).
-EXIT_FILE_ERROR = 4
-
-#: The paper's two studies: (parameter file, label) in the order of the report.
-PAPER_RUNS = (
-    ('paper_fixed_los.yaml', 'LOS-MPC, fixed lookahead (30 deg)'),
-    ('paper_non_los.yaml', 'non-LOS MPC (30 deg)'),
-    ('paper_fixed_los_tight.yaml', 'fixed LOS (10 deg, 10 deg/s)'),
-    ('paper_variable_los_tight.yaml', 'variable LOS (10 deg, 10 deg/s)'),
-)
-
-
-def config_dir() -> Path:
-    """Return the folder of the shipped parameter files (source tree or install share)."""
-    source = Path(__file__).resolve().parent.parent / 'config'
-    if source.is_dir():
-        return source
-    return Path(sys.prefix) / 'share' / 'ship_los_mpc' / 'config'
 
 
 def format_metrics(metrics: dict) -> str:
@@ -76,7 +58,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         entries.append({'label': scenario.name, 'metrics': result.metrics})
         code = code or (0 if result.finished else 1)
     if len(scenarios) > 1:
-        from ship_los_mpc.report import metrics_table  # matplotlib: only when needed
+        from ship_los_mpc.recording.report import metrics_table  # matplotlib: only when needed
         table = metrics_table(entries)
         (base / 'comparison.md').write_text(table)
         print(table)
@@ -86,7 +68,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a parameter file through the node graph (separate processes, DDS)."""
     from ship_los_mpc.core.scenario import load_scenario
-    from ship_los_mpc.graph import run_graph
+    from ship_los_mpc.runner.graph import run_graph
     load_scenario(args.params_file)  # fail before starting processes on a bad file
     return run_graph(args.params_file, args.out, realtime=args.realtime,
                      record=not args.no_record)
@@ -94,7 +76,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write figures and the metrics table from recordings."""
-    from ship_los_mpc.report import write_report
+    from ship_los_mpc.recording.report import write_report
     write_report([Path(p) for p in args.recordings], Path(args.out),
                  labels=args.label or None)
     return 0
@@ -102,8 +84,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the paper's first study through the graph with the recorder, then report."""
-    from ship_los_mpc.graph import run_graph
-    from ship_los_mpc.report import write_report
+    from ship_los_mpc.core.scenario import config_dir
+    from ship_los_mpc.recording.report import write_report
+    from ship_los_mpc.runner.graph import run_graph
     out = Path(args.out)
     params = config_dir() / 'paper_fixed_los.yaml'
     code = run_graph(str(params), str(out), realtime=False, record=True)
@@ -116,8 +99,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_paper(args: argparse.Namespace) -> int:
     """Run both studies of the paper through the graph and compare them in one report."""
-    from ship_los_mpc.graph import run_graph
-    from ship_los_mpc.report import write_report
+    from ship_los_mpc.core.scenario import config_dir, PAPER_RUNS
+    from ship_los_mpc.recording.report import write_report
+    from ship_los_mpc.runner.graph import run_graph
     out = Path(args.out)
     recordings, labels = [], []
     for name, label in PAPER_RUNS:
@@ -176,7 +160,7 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 def cmd_param(args: argparse.Namespace) -> int:
     """List, get, describe or set a running node's parameters (like ``ros2 param``)."""
-    from ship_los_mpc.param_tool import main as param_main
+    from ship_los_mpc.tools.param_tool import main as param_main
     return param_main(args.rest)
 
 
@@ -233,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except ConfigError as exc:
         print(f'error: {exc}', file=sys.stderr)
-        return 2
+        return EXIT_CONFIG
     except OSError as exc:
         # A file that cannot be read or written (read-only folder, full disk), said
         # plainly rather than as a traceback.

@@ -38,6 +38,9 @@ from typing import Any, Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ship_los_mpc import contract as c
+from ship_los_mpc.contract import ControllerKey, EXIT_CONFIG, EXIT_GRAPH_FAILURE, \
+    EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_OK, GuidanceKey, stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.scenario import limit_in_force, load_scenario, LOG_COLUMNS, Scenario, \
     write_log_csv
@@ -57,19 +60,6 @@ def environment(variables: Mapping[str, str]):
             else:
                 os.environ[name] = value
 
-
-#: Exit codes of :func:`run_graph`.
-EXIT_OK = 0
-EXIT_INCOMPLETE = 1
-EXIT_CONFIG = 2
-EXIT_GRAPH_FAILURE = 3
-EXIT_INTERRUPTED = 130
-
-#: The nodes of a path-following graph, in start order; the simulator starts last.
-CORE_NODES = ('los_guidance', 'mpc_controller', 'vessel_simulator')
-#: Diagnostic status names published by guidance and controller.
-GUIDANCE_STATUS = 'los_guidance: route'
-CONTROLLER_STATUS = 'mpc_controller: control'
 
 #: Fast DDS participant profile given to the graph's processes. Without multicast on the
 #: loopback interface (usual in containers, and what ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -148,11 +138,11 @@ def recorder_node(output: Path) -> NodeSpec:
         MCAP file to write (replaced if it exists).
 
     """
-    return NodeSpec('mcap_recorder', parameters={'output': str(output), 'overwrite': True},
+    return NodeSpec(c.MCAP_RECORDER, parameters={'output': str(output), 'overwrite': True},
                     odom_subscriber=True,
-                    ready_topics=('/rudder/command', '/guidance/active_segment',
-                                  '/guidance/los_point', '/mpc/predicted_path',
-                                  '/diagnostics'))
+                    ready_topics=tuple(c.absolute(topic) for topic in (
+                        c.RUDDER_COMMAND, c.ACTIVE_SEGMENT, c.LOS_POINT, c.PREDICTED_PATH,
+                        c.DIAGNOSTICS)))
 
 
 def discovery_environment(directory: Path,
@@ -284,10 +274,6 @@ class _Processes:
             log.close()
 
 
-def _nanoseconds(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def time_limit_stamp(control_period: float, time_limit: float) -> int:
     """
     Return the stamp (ns) of the simulator's last step for a time limit.
@@ -339,11 +325,11 @@ class _Monitor:
         # Wall-clock times (monotonic) of the first control step's diagnostics and of
         # each odometry message, for the loop's own wall time.
         self.first_control_at: Optional[float] = None
-        self.node.create_subscription(Odometry, 'odom', self._on_odom, stream)
-        self.node.create_subscription(JointState, 'joint_states', self._on_joint, stream)
-        self.node.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics,
+        self.node.create_subscription(Odometry, c.ODOM, self._on_odom, stream)
+        self.node.create_subscription(JointState, c.JOINT_STATES, self._on_joint, stream)
+        self.node.create_subscription(DiagnosticArray, c.DIAGNOSTICS, self._on_diagnostics,
                                       stream)
-        self.node.create_subscription(Bool, 'guidance/route_complete', self._on_complete,
+        self.node.create_subscription(Bool, c.ROUTE_COMPLETE, self._on_complete,
                                       latched)
         self._scenario = scenario
         self.finished_stamp: Optional[int] = None
@@ -351,7 +337,7 @@ class _Monitor:
                                             scenario.simulator.time_limit)
 
     def _row(self, stamp) -> dict[str, Any]:
-        return self.rows.setdefault(_nanoseconds(stamp), {})
+        return self.rows.setdefault(stamp_to_nanoseconds(stamp), {})
 
     def _on_odom(self, msg) -> None:
         from ship_los_mpc import frames
@@ -366,27 +352,27 @@ class _Monitor:
         row = self._row(msg.header.stamp)
         row['odom'] = (north, east, psi, u, v, r)
         row['arrived'] = time.monotonic()
-        ns = _nanoseconds(msg.header.stamp)
+        ns = stamp_to_nanoseconds(msg.header.stamp)
         if ns > self.newest:
             self.newest = ns
             self.last_progress = time.monotonic()
 
     def _on_joint(self, msg) -> None:
-        if 'rudder' in msg.name:
-            index = list(msg.name).index('rudder')
+        if c.RUDDER_JOINT in msg.name:
+            index = list(msg.name).index(c.RUDDER_JOINT)
             if index < len(msg.position):
                 self._row(msg.header.stamp)['delta'] = float(msg.position[index])
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            if status.name in (GUIDANCE_STATUS, CONTROLLER_STATUS):
-                key = 'guidance' if status.name == GUIDANCE_STATUS else 'controller'
+            if status.name in (c.GUIDANCE_STATUS, c.CONTROLLER_STATUS):
+                key = 'guidance' if status.name == c.GUIDANCE_STATUS else 'controller'
                 if key == 'controller' and self.first_control_at is None:
                     self.first_control_at = time.monotonic()
                 values = {kv.key: kv.value for kv in status.values}
                 self._row(msg.header.stamp)[key] = values
-                if key == 'guidance' and values.get('finished') == 'true':
-                    ns = _nanoseconds(msg.header.stamp)
+                if key == 'guidance' and values.get(GuidanceKey.FINISHED) == 'true':
+                    ns = stamp_to_nanoseconds(msg.header.stamp)
                     if self.finished_stamp is None or ns < self.finished_stamp:
                         self.finished_stamp = ns
 
@@ -459,21 +445,26 @@ def build_log(rows: Mapping[int, Mapping[str, Any]], final: Optional[int]) -> di
         north, east, psi, u, v, r = row['odom']
         guidance = row.get('guidance', {})
         controller = row.get('controller', {})
-        finished = guidance.get('finished') == 'true'
-        segment = int(guidance['segment']) if 'segment' in guidance else -1
+        finished = guidance.get(GuidanceKey.FINISHED) == 'true'
+        segment = (int(guidance[GuidanceKey.SEGMENT]) if GuidanceKey.SEGMENT in guidance
+                   else -1)
         record = [ns * 1e-9, north, east, psi, u, v, r, row.get('delta', math.nan)]
         if ns == final:
-            record += [math.nan, _float(guidance, 'e'), _float(guidance, 'psi_bar'),
-                       _float(guidance, 'psi_bar_ref'), math.nan, segment, finished,
+            record += [math.nan, _float(guidance, GuidanceKey.E),
+                       _float(guidance, GuidanceKey.PSI_BAR),
+                       _float(guidance, GuidanceKey.PSI_BAR_REF), math.nan, segment, finished,
                        math.nan, 0, 'stopped', 'none']
         else:
-            predicted = controller.get('predicted') == 'true'
-            record += [_float(controller, 'delta_command'), _float(controller, 'e'),
-                       _float(controller, 'psi_bar'), _float(controller, 'psi_bar_ref'),
-                       _float(controller, 'l_bar'), segment, finished,
-                       _float(controller, 'solve_time') if predicted else math.nan,
-                       int(controller.get('iterations', 0)),
-                       controller.get('status', 'missing'), controller.get('fallback', 'none')]
+            predicted = controller.get(ControllerKey.PREDICTED) == 'true'
+            record += [_float(controller, ControllerKey.DELTA_COMMAND),
+                       _float(controller, ControllerKey.E),
+                       _float(controller, ControllerKey.PSI_BAR),
+                       _float(controller, ControllerKey.PSI_BAR_REF),
+                       _float(controller, ControllerKey.L_BAR), segment, finished,
+                       _float(controller, ControllerKey.SOLVE_TIME) if predicted else math.nan,
+                       int(controller.get(ControllerKey.ITERATIONS, 0)),
+                       controller.get(ControllerKey.STATUS, 'missing'),
+                       controller.get(ControllerKey.FALLBACK, 'none')]
         records.append(record)
     log = {name: np.array([rec[i] for rec in records]) for i, name in enumerate(LOG_COLUMNS)}
     if records:
@@ -574,8 +565,8 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
     if record:
         extras.insert(0, recorder_node(out / f'{scenario.name}.mcap'))
     odom_subscribers = 3 + sum(1 for spec in extras if spec.odom_subscriber)
-    nodes = extras + [NodeSpec('los_guidance'), NodeSpec('mpc_controller')]
-    simulator = NodeSpec('vessel_simulator', sim_time=False, parameters={
+    nodes = extras + [NodeSpec(c.LOS_GUIDANCE), NodeSpec(c.MPC_CONTROLLER)]
+    simulator = NodeSpec(c.VESSEL_SIMULATOR, sim_time=False, parameters={
         'mode': mode, 'wait_for_subscribers': odom_subscribers})
     if stall_timeout is None:
         if mode == 'realtime':
@@ -588,7 +579,7 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
     env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     env['PYTHONUNBUFFERED'] = '1'
-    env['SHIP_LOS_MPC_PARENT_PID'] = str(os.getpid())
+    env[c.PARENT_PID_ENV] = str(os.getpid())
     discovery = discovery_environment(log_dir)
     env.update(discovery)
     processes = _Processes(log_dir, env)
@@ -607,7 +598,7 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
             code, message = stop.code, str(stop)
         finally:
             wall_time = time.monotonic() - started
-            processes.stop([simulator.name, 'mpc_controller', 'los_guidance'])
+            processes.stop([simulator.name, c.MPC_CONTROLLER, c.LOS_GUIDANCE])
             processes.stop([spec.name for spec in extras])
             processes.close()
             if monitor is not None:
@@ -679,7 +670,7 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
                 # Drain what is already queued for earlier steps.
                 for _ in range(20):
                     monitor.spin_once(0.0)
-                finished = row.get('guidance', {}).get('finished') == 'true'
+                finished = row.get('guidance', {}).get(GuidanceKey.FINISHED) == 'true'
                 t_final = final * 1e-9
                 if finished:
                     return EXIT_OK, f'route complete at t = {t_final:.3f} s'
@@ -690,8 +681,8 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run ``python -m ship_los_mpc.graph PARAMS_FILE --out DIR [--realtime] [--record]``."""
-    parser = argparse.ArgumentParser(prog='python -m ship_los_mpc.graph',
+    """Run ``python -m ship_los_mpc.runner.graph PARAMS_FILE --out DIR [--realtime]``."""
+    parser = argparse.ArgumentParser(prog='python -m ship_los_mpc.runner.graph',
                                      description='Run the node graph of a parameter file.')
     parser.add_argument('params_file')
     parser.add_argument('--out', required=True)

@@ -43,25 +43,25 @@ the complete chunks it holds.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import functools
 import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from ship_los_mpc import contract as c
 from ship_los_mpc import frames
+from ship_los_mpc.contract import ControllerKey, GuidanceKey, stamp_to_nanoseconds
 from ship_los_mpc.core.angles import wrap_to_pi
 from ship_los_mpc.core.reference import path_errors, relative_reference
 from ship_los_mpc.core.scenario import LOG_COLUMNS
 from ship_los_mpc.recording.reader import read_recording
 
 #: Topics the log is built from (names without the leading slash).
-TOPICS = ('odom', 'joint_states', 'rudder/command', 'guidance/path',
-          'guidance/cross_track_error', 'guidance/active_segment', 'guidance/los_point',
-          'guidance/route_complete', 'guidance/markers', 'mpc/los_parameter',
-          'mpc/predicted_path', 'diagnostics')
-#: Joint of the rudder in sensor_msgs/JointState.
-RUDDER_JOINT = 'rudder'
+TOPICS = (c.ODOM, c.JOINT_STATES, c.RUDDER_COMMAND, c.GUIDANCE_PATH, c.CROSS_TRACK_ERROR,
+          c.ACTIVE_SEGMENT, c.LOS_POINT, c.ROUTE_COMPLETE, c.GUIDANCE_MARKERS, c.LOS_PARAMETER,
+          c.PREDICTED_PATH, c.DIAGNOSTICS)
 #: Largest distance between a segment's start and a waypoint of the path that match, m.
 WAYPOINT_TOLERANCE = 1e-6
 #: Largest difference between the recorded and the recomputed cross-track error, m.
@@ -115,14 +115,9 @@ class RecordedRun:
     warnings: list = field(default_factory=list)
 
 
-def topic_name(topic: str) -> str:
-    """Return a topic name without its leading slash (``/odom`` -> ``odom``)."""
-    return topic[1:] if topic.startswith('/') else topic
-
-
 def stamp_ns(header) -> int:
     """Return a std_msgs/Header stamp in integer nanoseconds."""
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+    return stamp_to_nanoseconds(header.stamp)
 
 
 # Reading
@@ -151,9 +146,9 @@ def read_messages(path: str | Path, topics: Iterable[str] = TOPICS) -> tuple[dic
     """
     wanted = set(topics)
     recording = read_recording(path, wanted)
-    messages = {topic_name(t): [] for t in recording.topics if topic_name(t) in wanted}
+    messages = {c.relative(t): [] for t in recording.topics if c.relative(t) in wanted}
     for topic, series in recording.messages.items():
-        messages.setdefault(topic_name(topic), []).extend(series)
+        messages.setdefault(c.relative(topic), []).extend(series)
     warnings = []
     if not recording.complete:
         reason = f' ({recording.error})' if recording.error else ''
@@ -232,12 +227,13 @@ def _statuses(entries: list) -> tuple[dict[int, dict], dict[int, dict]]:
         ns = stamp_ns(message.header)
         for status in message.status:
             values = {pair.key: pair.value for pair in status.values}
-            if 'segment' in values and 'finished' in values:
+            if GuidanceKey.SEGMENT in values and GuidanceKey.FINISHED in values:
                 guidance[ns] = values
-            elif 'solve_time' in values or 'solve_time_s' in values:
+            elif (ControllerKey.SOLVE_TIME in values
+                  or ControllerKey.SOLVE_TIME_LEGACY in values):
                 # The answer to an odometry message carries the command; a report of
                 # stale input stamped with the same time must not replace it.
-                if 'delta_command' in values or ns not in controller:
+                if ControllerKey.DELTA_COMMAND in values or ns not in controller:
                     controller[ns] = values
     return guidance, controller
 
@@ -306,7 +302,7 @@ def _acceptance_circles(entries: list) -> list[tuple[float, float, float]]:
                 circles.clear()
             elif marker.action == _DELETE:
                 circles.pop(key, None)
-            elif marker.header.frame_id.lstrip('/') == 'map':
+            elif marker.header.frame_id.lstrip('/') == c.MAP_FRAME:
                 circle = _circle(marker)
                 if circle is not None:
                     circles[key] = circle
@@ -361,13 +357,13 @@ class _Builder:
     def __init__(self, messages: Mapping[str, list]) -> None:
         self.messages = messages
         self.warnings: list[str] = []
-        self.stamps, self.odom_log_times, self.odom = _odometry(messages.get('odom', []))
+        self.stamps, self.odom_log_times, self.odom = _odometry(messages.get(c.ODOM, []))
         self.times, _ = row_clock(self.stamps, self.odom_log_times)
         self.n = self.stamps.size
         # The row of every odometry message as recorded, repetitions included.
         self.odom_rows = np.searchsorted(self.stamps, np.array(
-            [stamp_ns(m.header) for _, m in messages.get('odom', [])], dtype=np.int64))
-        self.guidance, self.controller = _statuses(messages.get('diagnostics', []))
+            [stamp_ns(m.header) for _, m in messages.get(c.ODOM, [])], dtype=np.int64))
+        self.guidance, self.controller = _statuses(messages.get(c.DIAGNOSTICS, []))
 
     def _column(self, source: dict, key: str, parse, default):
         return [parse(source[int(s)].get(key)) if int(s) in source else default
@@ -384,22 +380,22 @@ class _Builder:
             psi[i] = frames.quaternion_to_heading(q.x, q.y, q.z, q.w)
             u[i], v[i], r[i] = frames.flu_to_frd_velocity(twist.linear.x, twist.linear.y,
                                                           twist.angular.z)
-        joints = _by_stamp(self.messages.get('joint_states', []))
+        joints = _by_stamp(self.messages.get(c.JOINT_STATES, []))
         for i, s in enumerate(self.stamps):
             message = joints.get(int(s))
             names = list(message.name) if message is not None else []
-            if RUDDER_JOINT in names and names.index(RUDDER_JOINT) < len(message.position):
-                delta[i] = float(message.position[names.index(RUDDER_JOINT)])
+            if c.RUDDER_JOINT in names and names.index(c.RUDDER_JOINT) < len(message.position):
+                delta[i] = float(message.position[names.index(c.RUDDER_JOINT)])
         return {'t': self.stamps / 1e9, 'north': north, 'east': east, 'psi': psi, 'u': u,
                 'v': v, 'r': r, 'delta': delta}
 
     def path(self, log: dict) -> tuple[dict, np.ndarray, list]:
         n = self.n
-        routes = [(lt, _path_waypoints(m)) for lt, m in self.messages.get('guidance/path', [])]
+        routes = [(lt, _path_waypoints(m)) for lt, m in self.messages.get(c.GUIDANCE_PATH, [])]
         routes = [(lt, w) for lt, w in routes if len(w) >= 2]
-        segments = _by_stamp(self.messages.get('guidance/active_segment', []))
-        los_points = _by_stamp(self.messages.get('guidance/los_point', []))
-        announced = self._column(self.guidance, 'segment', _parse_float, math.nan)
+        segments = _by_stamp(self.messages.get(c.ACTIVE_SEGMENT, []))
+        los_points = _by_stamp(self.messages.get(c.LOS_POINT, []))
+        announced = self._column(self.guidance, GuidanceKey.SEGMENT, _parse_float, math.nan)
         segment = np.zeros(n, dtype=int)
         psi_path, psi_bar, psi_bar_ref, e_pose = (np.full(n, np.nan) for _ in range(4))
         current, last_start, unmatched = 0, None, False
@@ -442,7 +438,7 @@ class _Builder:
 
     def _cross_track(self, e_pose: np.ndarray) -> np.ndarray:
         # Guidance answers every odometry message it receives, repetitions included.
-        e_topic = _in_order(self.odom_rows, self.messages.get('guidance/cross_track_error',
+        e_topic = _in_order(self.odom_rows, self.messages.get(c.CROSS_TRACK_ERROR,
                                                               []), self.n)
         # The topic's e and the e of the stamped segment are the same core computation;
         # where they differ, the unstamped messages were attached to the wrong rows.
@@ -459,45 +455,43 @@ class _Builder:
     def _finished(self) -> np.ndarray:
         finished = np.zeros(self.n, dtype=bool)
         if self.guidance:
-            flags = self._column(self.guidance, 'finished', _parse_bool, None)
+            flags = self._column(self.guidance, GuidanceKey.FINISHED, _parse_bool, None)
             if any(flags):
                 finished[flags.index(True):] = True
             return finished
         for row, message in _rows(self.times,
-                                  self.messages.get('guidance/route_complete', [])):
+                                  self.messages.get(c.ROUTE_COMPLETE, [])):
             if bool(message.data):
                 finished[row:] = True
                 break
         return finished
 
     def control(self) -> tuple[dict, list, list]:
-        solve_time = np.array(self._column(self.controller, 'solve_time', _parse_float,
-                                           math.nan))
-        legacy = np.array(self._column(self.controller, 'solve_time_s', _parse_float,
-                                       math.nan))
+        key = ControllerKey
+        column = functools.partial(self._column, self.controller)
+        solve_time = np.array(column(key.SOLVE_TIME, _parse_float, math.nan))
+        legacy = np.array(column(key.SOLVE_TIME_LEGACY, _parse_float, math.nan))
         solve_time = np.where(np.isfinite(solve_time), solve_time, legacy)
-        status = np.array(self._column(self.controller, 'status', _text, ''), dtype=object)
+        status = np.array(column(key.STATUS, _text, ''), dtype=object)
         # Offline, a step without a prediction (the PID, a held fallback) has no solve time.
         solve_time[status == 'pid'] = np.nan
-        if 'mpc/predicted_path' in self.messages:
-            predicted = _by_stamp(self.messages['mpc/predicted_path'])
+        if c.PREDICTED_PATH in self.messages:
+            predicted = _by_stamp(self.messages[c.PREDICTED_PATH])
             solve_time[[int(s) not in predicted for s in self.stamps]] = np.nan
-        count = self._column(self.controller, 'iterations', _parse_float, 0.0)
-        iterations = np.array([int(c) if math.isfinite(c) else 0 for c in count], dtype=int)
-        fallback = np.array(self._column(self.controller, 'fallback', _text, ''),
-                            dtype=object)
-        delta_cmd = np.array(self._column(self.controller, 'delta_command', _parse_float,
-                                          math.nan))
+        count = column(key.ITERATIONS, _parse_float, 0.0)
+        iterations = np.array([int(n) if math.isfinite(n) else 0 for n in count], dtype=int)
+        fallback = np.array(column(key.FALLBACK, _text, ''), dtype=object)
+        delta_cmd = np.array(column(key.DELTA_COMMAND, _parse_float, math.nan))
         # The controller answers each stamp once, in order.
         every = np.arange(self.n)
-        topic = _in_order(every, self.messages.get('rudder/command', []), self.n)
+        topic = _in_order(every, self.messages.get(c.RUDDER_COMMAND, []), self.n)
         delta_cmd = np.where(np.isfinite(delta_cmd), delta_cmd, topic)
-        l_bar = np.array(self._column(self.controller, 'l_bar', _parse_float, math.nan))
+        l_bar = np.array(column(key.L_BAR, _parse_float, math.nan))
         if not np.isfinite(l_bar).any():
-            l_bar = _in_order(every, self.messages.get('mpc/los_parameter', []), self.n)
-        limits = [_parse_float(self.controller[int(s)].get('delta_max'))
+            l_bar = _in_order(every, self.messages.get(c.LOS_PARAMETER, []), self.n)
+        limits = [_parse_float(self.controller[int(s)].get(ControllerKey.DELTA_MAX))
                   for s in self.stamps if int(s) in self.controller]
-        periods = [_parse_float(self.controller[int(s)].get('control_period'))
+        periods = [_parse_float(self.controller[int(s)].get(ControllerKey.CONTROL_PERIOD))
                    for s in self.stamps if int(s) in self.controller]
         columns = {'delta_cmd': delta_cmd, 'l_bar': l_bar, 'solve_time': solve_time,
                    'iterations': iterations, 'status': status.astype(str),
@@ -549,13 +543,13 @@ def build_log(messages: Mapping[str, list], path: str | Path = '') -> RecordedRu
     log = {name: log[name] for name in LOG_COLUMNS}
     delta_max, source, period, warnings = _limits(log['delta'], limits, periods, log['t'])
     builder.warnings.extend(warnings)
-    for topic in ('joint_states', 'guidance/active_segment', 'diagnostics'):
+    for topic in (c.JOINT_STATES, c.ACTIVE_SEGMENT, c.DIAGNOSTICS):
         if builder.n and not messages.get(topic):
             builder.warnings.append(f'no {topic} messages')
     return RecordedRun(
         path=Path(path), log=log, psi_path=psi_path,
         waypoints=routes[-1][1] if routes else None,
-        acceptance_circles=_acceptance_circles(messages.get('guidance/markers', [])),
+        acceptance_circles=_acceptance_circles(messages.get(c.GUIDANCE_MARKERS, [])),
         delta_max=delta_max, delta_max_source=source, control_period=period,
         warnings=builder.warnings)
 

@@ -1,7 +1,7 @@
 """
 Figures and metrics of one or several recordings, overlaid (``ship-los-mpc report``).
 
-Every number comes from the recorded messages alone (:mod:`ship_los_mpc.recording_log`
+Every number comes from the recorded messages alone (:mod:`ship_los_mpc.recording.log`
 turns them into the offline runner's log dict) and every metric from
 :func:`ship_los_mpc.core.metrics.compute_metrics`, so a recording of the node graph and
 the offline run of the same scenario report the same figures. The plots follow the
@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 import numpy as np
 
 from ship_los_mpc.core.metrics import compute_metrics
-from ship_los_mpc.recording_log import load_recording, RecordedRun
+from ship_los_mpc.recording.log import load_recording, RecordedRun
 
 #: Files write_report produces in its output folder.
 FIGURES = ('trajectory.png', 'cross_track_error.png', 'heading.png', 'rudder.png',

@@ -12,10 +12,8 @@ from __future__ import annotations
 import sys
 from typing import Optional, Sequence
 
+from ship_los_mpc.contract import EXIT_REJECTED, EXIT_UNREACHABLE
 import yaml
-
-EXIT_REJECTED = 1
-EXIT_UNREACHABLE = 3
 
 
 def parse_value(text: str):

@@ -1,0 +1,175 @@
+"""
+The contract of the node graph: names, keys and codes every part of it agrees on.
+
+Nodes, the graph runner, the recorder's configuration, the recording reader, the report and
+the command line import these instead of writing the strings and numbers themselves; the
+meaning of each is in ``docs/topics.md``. Nothing here imports rclpy or a message package
+(the recording reader and the report run without ROS), so the stamp conversions are
+duck-typed on ``.sec`` / ``.nanosec``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+# Frames (REP 103 / REP 105) -------------------------------------------------------------
+
+#: World frame of every pose (ENU).
+MAP_FRAME = 'map'
+#: Body frame of the twist and the rudder joint (FLU).
+BASE_FRAME = 'base_link'
+
+# Node names (also the executables) ------------------------------------------------------
+
+VESSEL_SIMULATOR = 'vessel_simulator'
+LOS_GUIDANCE = 'los_guidance'
+MPC_CONTROLLER = 'mpc_controller'
+MCAP_RECORDER = 'mcap_recorder'
+#: The nodes of a path-following graph, in start order; the simulator starts last.
+CORE_NODES = (LOS_GUIDANCE, MPC_CONTROLLER, VESSEL_SIMULATOR)
+
+# Topics (relative names, as the nodes use them) -----------------------------------------
+
+CLOCK = '/clock'
+ODOM = 'odom'
+JOINT_STATES = 'joint_states'
+VESSEL_POSE = 'vessel/pose'
+VESSEL_TRACK = 'vessel/track'
+VESSEL_HULL = 'vessel/hull'
+RUDDER_COMMAND = 'rudder/command'
+GUIDANCE_PATH = 'guidance/path'
+GUIDANCE_WAYPOINTS = 'guidance/waypoints'
+CROSS_TRACK_ERROR = 'guidance/cross_track_error'
+ACTIVE_SEGMENT = 'guidance/active_segment'
+LOS_POINT = 'guidance/los_point'
+ROUTE_COMPLETE = 'guidance/route_complete'
+GUIDANCE_MARKERS = 'guidance/markers'
+PREDICTED_PATH = 'mpc/predicted_path'
+LOS_PARAMETER = 'mpc/los_parameter'
+DIAGNOSTICS = 'diagnostics'
+#: Every topic of the node graph (docs/topics.md).
+GRAPH_TOPICS = (
+    CLOCK, ODOM, JOINT_STATES, VESSEL_POSE, VESSEL_TRACK, VESSEL_HULL, RUDDER_COMMAND,
+    GUIDANCE_PATH, GUIDANCE_WAYPOINTS, CROSS_TRACK_ERROR, ACTIVE_SEGMENT, LOS_POINT,
+    ROUTE_COMPLETE, GUIDANCE_MARKERS, PREDICTED_PATH, LOS_PARAMETER, DIAGNOSTICS,
+)
+
+
+def absolute(topic: str) -> str:
+    """Return a topic name in the root namespace (``odom`` -> ``/odom``)."""
+    return topic if topic.startswith('/') else '/' + topic
+
+
+def relative(topic: str) -> str:
+    """Return a topic name without its leading slash (``/odom`` -> ``odom``)."""
+    return topic[1:] if topic.startswith('/') else topic
+
+
+#: Joint of the rudder in sensor_msgs/JointState (angle in rad, positive turns to port).
+RUDDER_JOINT = 'rudder'
+
+# Diagnostics ----------------------------------------------------------------------------
+
+#: hardware_id of every status the nodes publish.
+HARDWARE_ID = 'ship_los_mpc'
+#: Status of guidance (one per odometry message).
+GUIDANCE_STATUS = 'los_guidance: route'
+#: Status of the controller (one per odometry message it answers).
+CONTROLLER_STATUS = 'mpc_controller: control'
+
+
+class GuidanceKey:
+    """Keys of the guidance status (values are text: repr'd floats, ``true``/``false``)."""
+
+    SEGMENT = 'segment'
+    SEGMENT_COUNT = 'segment_count'
+    FINISHED = 'finished'
+    E = 'e'
+    PSI_BAR = 'psi_bar'
+    PSI_BAR_REF = 'psi_bar_ref'
+    PSI_PATH = 'psi_path'
+    ALONG_TRACK = 'along_track'
+    DISTANCE_TO_WAYPOINT = 'distance_to_waypoint'
+    LOOKAHEAD = 'lookahead'
+    LOS_LAW = 'los_law'
+
+
+class ControllerKey:
+    """Keys of the controller status (values are text: repr'd floats, ``true``/``false``)."""
+
+    MODE = 'mode'
+    STATUS = 'status'
+    ITERATIONS = 'iterations'
+    SOLVE_TIME = 'solve_time'
+    #: Name of ``solve_time`` in recordings made before it was renamed.
+    SOLVE_TIME_LEGACY = 'solve_time_s'
+    FALLBACK = 'fallback'
+    E = 'e'
+    PSI_BAR = 'psi_bar'
+    PSI_BAR_REF = 'psi_bar_ref'
+    DELTA_APPLIED = 'delta_applied'
+    DELTA_COMMAND = 'delta_command'
+    L_BAR = 'l_bar'
+    PREDICTED = 'predicted'
+    DELTA_MAX = 'delta_max'
+    CONTROL_PERIOD = 'control_period'
+    INPUT_AGE = 'input_age'
+    ROUTE_COMPLETE = 'route_complete'
+
+
+def diagnostic_bool(value: bool) -> str:
+    """Return a flag as the text diagnostics carry (``true`` / ``false``)."""
+    return 'true' if value else 'false'
+
+
+def diagnostic_number(value: float) -> str:
+    """Return a number as the text diagnostics carry (its repr: read back exactly)."""
+    return repr(float(value))
+
+
+# Exit codes -----------------------------------------------------------------------------
+
+#: Route complete (``ship-los-mpc run``), or a normal shutdown of a node.
+EXIT_OK = 0
+#: The time limit came first (``ship-los-mpc run``, ``simulate``).
+EXIT_INCOMPLETE = 1
+#: A configuration was refused: by the loader, the command line or a node at start-up.
+EXIT_CONFIG = 2
+#: A node died or the graph stalled (``ship-los-mpc run``).
+EXIT_GRAPH_FAILURE = 3
+#: A file or folder cannot be read or written (read-only, disk full).
+EXIT_FILE_ERROR = 4
+#: Stopped by SIGINT or SIGTERM (``ship-los-mpc run``).
+EXIT_INTERRUPTED = 130
+#: The recorder stopped on a write error or a refused output file.
+EXIT_WRITE_ERROR = 1
+#: ``ship-los-mpc param``: the node rejected the value.
+EXIT_REJECTED = 1
+#: ``ship-los-mpc param``: the node's parameter services do not answer.
+EXIT_UNREACHABLE = 3
+
+# Environment ----------------------------------------------------------------------------
+
+#: Set by the graph runner to its pid: the child asks the kernel to send it SIGTERM when
+#: the runner dies, so even a killed runner leaves no stray nodes.
+PARENT_PID_ENV = 'SHIP_LOS_MPC_PARENT_PID'
+
+# Time stamps ----------------------------------------------------------------------------
+
+NANOSECONDS_PER_SECOND = 1_000_000_000
+
+
+def stamp_to_nanoseconds(stamp: Any) -> int:
+    """Return a builtin_interfaces/Time (anything with ``.sec``, ``.nanosec``) in ns."""
+    return int(stamp.sec) * NANOSECONDS_PER_SECOND + int(stamp.nanosec)
+
+
+def nanoseconds_to_sec_nanosec(nanoseconds: int) -> tuple[int, int]:
+    """Return integer nanoseconds as the (sec, nanosec) fields of a builtin_interfaces/Time."""
+    sec, nanosec = divmod(int(nanoseconds), NANOSECONDS_PER_SECOND)
+    return sec, nanosec
+
+
+def seconds_to_nanoseconds(seconds: float) -> int:
+    """Return a time in seconds as integer nanoseconds (rounded)."""
+    return int(round(seconds * 1e9))

@@ -1,0 +1,228 @@
+"""
+The prediction model of one MPC step: error dynamics, linearisation and discretisation.
+
+See :mod:`ship_los_mpc.core.mpc` for the equations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import functools
+import math
+
+import numpy as np
+import scipy.linalg
+
+from ship_los_mpc.core.control_types import ControlInput
+from ship_los_mpc.core.settings import ControllerConfig
+
+
+def _wrap(angle: float) -> float:
+    """Return a scalar angle wrapped to [-pi, pi), rad (what wrap_to_pi computes, in floats)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@functools.lru_cache(maxsize=None)
+def _identity(n: int) -> np.ndarray:
+    """Return the n x n identity matrix, read-only and shared (np.eye costs 2 us a call)."""
+    identity = np.eye(n)
+    identity.flags.writeable = False
+    return identity
+
+
+def error_dynamics(model, x, u: float, delta: float) -> np.ndarray:
+    """
+    Return the time derivative of the path-following state (eqs. 1-2).
+
+    Parameters
+    ----------
+    model : VesselModel
+        Provides ``nu_dot(nu, delta)``.
+    x : array_like, shape (4,)
+        State [e, psi_bar, v, r] in m, rad, m/s, rad/s (path frame / body frame).
+    u : float
+        Surge speed, m/s, a measured parameter of the model.
+    delta : float
+        Rudder angle, rad, positive turns to port.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,)
+        [e_dot, psi_bar_dot, v_dot, r_dot] in m/s, rad/s, m/s^2, rad/s^2.
+
+    """
+    _, psi_bar, v, r = (float(value) for value in x)
+    nu_dot = model.nu_dot(np.array([u, v, r]), delta)
+    return np.array([u * math.sin(psi_bar) + v * math.cos(psi_bar), r, nu_dot[1], nu_dot[2]])
+
+
+def error_jacobian(model, x, u: float, delta: float) -> tuple:
+    """
+    Return the Jacobians of :func:`error_dynamics` with respect to x and delta.
+
+    Parameters
+    ----------
+    model : VesselModel
+        Provides ``jacobian(nu, delta) -> (d nu_dot / d nu, d nu_dot / d delta)``.
+    x : array_like, shape (4,)
+        State [e, psi_bar, v, r] in m, rad, m/s, rad/s.
+    u : float
+        Surge speed, m/s (a parameter: its own derivative is not part of the state).
+    delta : float
+        Rudder angle, rad.
+
+    Returns
+    -------
+    a_c : numpy.ndarray, shape (4, 4)
+        d x_dot / d x, SI units.
+    b_c : numpy.ndarray, shape (4,)
+        d x_dot / d delta, SI units per rad.
+
+    """
+    psi_bar, v, r = float(x[1]), float(x[2]), float(x[3])
+    j_nu, j_delta = model.jacobian(np.array([u, v, r]), delta)
+    j_nu = np.asarray(j_nu, dtype=float)
+    j_delta = np.asarray(j_delta, dtype=float)
+    cos_psi = math.cos(psi_bar)
+    a_c = np.zeros((4, 4))
+    a_c[0, 1] = u * cos_psi - v * math.sin(psi_bar)
+    a_c[0, 2] = cos_psi
+    a_c[1, 3] = 1.0
+    a_c[2:, 2:] = j_nu[1:, 1:]
+    b_c = np.zeros(4)
+    b_c[2:] = j_delta[1:]
+    return a_c, b_c
+
+
+def discretise(a_c: np.ndarray, b_c: np.ndarray, period: float, method: str) -> tuple:
+    """
+    Discretise x_dot = A_c x + B_c u + w with the input and w held over a step.
+
+    Parameters
+    ----------
+    a_c : numpy.ndarray, shape (4, 4)
+        Continuous state matrix, 1/s.
+    b_c : numpy.ndarray, shape (4,)
+        Continuous input vector.
+    period : float
+        Sampling time T, s.
+    method : str
+        'euler' (forward differences, eq. 9) or 'zoh' (exact zero-order hold).
+
+    Returns
+    -------
+    a_d : numpy.ndarray, shape (4, 4)
+        I + T A_c, or exp(A_c T).
+    b_d : numpy.ndarray, shape (4,)
+        T B_c, or int_0^T exp(A_c s) ds B_c.
+    g_d : numpy.ndarray, shape (4, 4)
+        Map of a constant drift w over one step: T I, or int_0^T exp(A_c s) ds.
+
+    """
+    n = a_c.shape[0]
+    if method == 'euler':
+        identity = _identity(n)
+        return identity + period * a_c, period * b_c, period * identity
+    if method == 'zoh':
+        # One exponential of the augmented matrix gives exp(A T) and its integral.
+        augmented = np.zeros((2 * n + 1, 2 * n + 1))
+        augmented[:n, :n] = a_c
+        augmented[:n, n] = b_c
+        augmented[:n, n + 1:] = np.eye(n)
+        exponential = scipy.linalg.expm(augmented * period)
+        return exponential[:n, :n], exponential[:n, n], exponential[:n, n + 1:]
+    raise ValueError(f'unknown discretisation {method!r}')
+
+
+@dataclass(frozen=True)
+class PredictionModel:
+    """
+    Linear prediction model of one MPC step, in the deviation x~ = x - x_r(l_bar).
+
+    x~_{j+1} = a_d x~_j + b_d u_j + g + h l_bar, x~_0 = x_0 - x_ref - x_ref_l l_bar (the
+    heading component wrapped to [-pi, pi)).
+
+    Attributes
+    ----------
+    a_d : numpy.ndarray, shape (4, 4)
+        Discrete state matrix.
+    b_d : numpy.ndarray, shape (4,)
+        Discrete input vector, per rad of rudder.
+    g : numpy.ndarray, shape (4,)
+        Constant drift per step (zero in the paper's reading).
+    h : numpy.ndarray, shape (4,)
+        Drift per unit l_bar per step (zero in the paper's reading and for fixed LOS).
+    x_ref : numpy.ndarray, shape (4,)
+        Reference x_r at l_bar = 0: (0, psi_bar_LOS - crab_angle, 0, 0), or 0 (non_los).
+    x_ref_l : numpy.ndarray, shape (4,)
+        d x_r / d l_bar: (0, psi_bar_LOS, 0, 0) for variable_los, else 0.
+    x0 : numpy.ndarray, shape (4,)
+        Measured state [e, psi_bar, v, r].
+
+    """
+
+    a_d: np.ndarray
+    b_d: np.ndarray
+    g: np.ndarray
+    h: np.ndarray
+    x_ref: np.ndarray
+    x_ref_l: np.ndarray
+    x0: np.ndarray
+
+    def initial_deviation(self) -> np.ndarray:
+        """Return x_0 - x_ref (the part of x~_0 that does not depend on l_bar)."""
+        deviation = self.x0 - self.x_ref
+        deviation[1] = _wrap(float(deviation[1]))
+        return deviation
+
+    def reference(self, l_bar: float) -> np.ndarray:
+        """Return x_r(l_bar), [m, rad, m/s, rad/s]."""
+        return self.x_ref + self.x_ref_l * l_bar
+
+
+def prediction_model(model, config: ControllerConfig, control_period: float,
+                     inp: ControlInput, l_bar_lin: float = 0.0) -> PredictionModel:
+    """
+    Linearise and discretise the error model for one MPC step.
+
+    Parameters
+    ----------
+    model : VesselModel
+        Vessel model (``nu_dot``, ``jacobian``).
+    config : ControllerConfig
+        Uses ``mode``, ``linearisation`` and ``discretisation``.
+    control_period : float
+        Sampling time T, s.
+    inp : ControlInput
+        Measured state and LOS angle of this step.
+    l_bar_lin : float
+        LOS parameter the reference is linearised at (variable_los only), 1.
+
+    Returns
+    -------
+    PredictionModel
+        The model of the QP of this step.
+
+    """
+    psi_ref = inp.psi_los_bar - inp.crab_angle if config.mode != 'non_los' else 0.0
+    psi_ref_l = inp.psi_los_bar if config.mode == 'variable_los' else 0.0
+    x0 = np.array([inp.e, inp.psi_bar, inp.v, inp.r], dtype=float)
+    x_ref = np.array([0.0, psi_ref, 0.0, 0.0])
+    x_ref_l = np.array([0.0, psi_ref_l, 0.0, 0.0])
+    x_lin = (0.0, psi_ref + psi_ref_l * l_bar_lin, 0.0, 0.0)
+    a_c, b_c = error_jacobian(model, x_lin, inp.u, 0.0)
+    a_d, b_d, g_d = discretise(a_c, b_c, control_period, config.discretisation)
+    if config.linearisation == 'affine':
+        f_lin = error_dynamics(model, x_lin, inp.u, 0.0)
+        g = g_d @ (f_lin - a_c @ x_ref_l * l_bar_lin)
+        h = g_d @ (a_c @ x_ref_l)
+    elif config.linearisation == 'paper':
+        g = np.zeros(4)
+        h = np.zeros(4)
+    else:
+        raise ValueError(f'unknown linearisation {config.linearisation!r}')
+    return PredictionModel(a_d=a_d, b_d=b_d, g=g, h=h, x_ref=x_ref, x_ref_l=x_ref_l, x0=x0)
+
+
+__all__ = ['PredictionModel', 'discretise', 'error_dynamics', 'error_jacobian',
+           'prediction_model']

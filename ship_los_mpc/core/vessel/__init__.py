@@ -1,0 +1,29 @@
+"""
+Vessel models (3-DOF Abkowitz), rudder actuator and the RK4 vessel simulator.
+
+Conventions (see ``docs/architecture.md``): NED world frame, position (north, east) in m,
+heading psi clockwise from north in rad; body frame x forward, y starboard; nu = (u, v, r)
+in m/s, m/s, rad/s with r > 0 turning to starboard. The rudder angle delta is in rad and a
+**positive delta turns the ship to port** (r < 0), as a stern rudder does.
+
+Two model forms sit behind one interface (:class:`VesselModel`):
+
+- :class:`PaperAbkowitzModel`: the dimensional model of Oh & Sun (2010), eqs. 1 and 26-28,
+  used for the 1:50 offshore supply vessel (``osv_1to50``, a *reconstruction* of the
+  paper's OCR-garbled Table 2, see its data file).
+- :class:`MarinerModel`: the nondimensional (prime-system) Abkowitz model of the Mariner
+  class cargo ship (Chislett & Strom-Tejsen 1965), evaluated in SI units at run time.
+
+Coefficients live in ``ship_los_mpc/data/vessels/<name>.yaml``.
+"""
+
+from ship_los_mpc.core.vessel.abkowitz import PaperAbkowitzModel
+from ship_los_mpc.core.vessel.actuator import RudderActuator
+from ship_los_mpc.core.vessel.loader import available_vessels, DATA_DIR, load_vessel
+from ship_los_mpc.core.vessel.mariner import MarinerModel
+from ship_los_mpc.core.vessel.model import VesselModel
+from ship_los_mpc.core.vessel.simulator import VesselSimulator, VesselState
+
+__all__ = ['DATA_DIR', 'VesselModel', 'PaperAbkowitzModel', 'MarinerModel',
+           'available_vessels', 'load_vessel', 'VesselState', 'RudderActuator',
+           'VesselSimulator']

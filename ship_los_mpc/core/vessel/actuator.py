@@ -1,0 +1,103 @@
+"""The rate- and angle-limited rudder servo of the simulator."""
+
+from __future__ import annotations
+
+import math
+
+
+class RudderActuator:
+    """
+    Rate- and angle-limited rudder servo.
+
+    Parameters
+    ----------
+    max_angle : float
+        Angle limit, rad (the rudder stays within +/- max_angle).
+    max_rate : float
+        Rate limit, rad/s.
+    angle : float
+        Initial rudder angle, rad (clipped to the limit).
+
+    """
+
+    def __init__(self, max_angle: float, max_rate: float, angle: float = 0.0) -> None:
+        for label, value in (('max_angle', max_angle), ('max_rate', max_rate)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{label} must be finite and positive, got {value!r}')
+        self.max_angle = float(max_angle)
+        self.max_rate = float(max_rate)
+        self._angle = 0.0
+        self._rate = 0.0
+        self.reset(angle)
+
+    @property
+    def angle(self) -> float:
+        """Return the rudder angle, rad."""
+        return self._angle
+
+    @property
+    def rate(self) -> float:
+        """Return the rudder rate of the last update, rad/s."""
+        return self._rate
+
+    def reset(self, angle: float = 0.0) -> None:
+        """Set the rudder angle (rad, clipped to the limit; non-finite: 0) and zero rate."""
+        angle = float(angle) if math.isfinite(angle) else 0.0
+        self._angle = min(max(angle, -self.max_angle), self.max_angle)
+        self._rate = 0.0
+
+    def preview(self, command: float, dt: float) -> tuple[float, float]:
+        """
+        Return the (angle, rate) that :meth:`update` would give, without moving.
+
+        Parameters
+        ----------
+        command : float
+            Commanded rudder angle, rad.
+        dt : float
+            Time step, s (> 0).
+
+        Returns
+        -------
+        tuple of float
+            Rudder angle after the step (rad) and the rate over it (rad/s).
+
+        """
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f'dt must be finite and positive, got {dt!r}')
+        try:
+            command = float(command)
+        except (TypeError, ValueError):
+            command = math.nan
+        if math.isfinite(command):
+            target = min(max(command, -self.max_angle), self.max_angle)
+        else:
+            target = self._angle
+        limit = self.max_rate * dt
+        change = min(max(target - self._angle, -limit), limit)
+        angle = min(max(self._angle + change, -self.max_angle), self.max_angle)
+        return angle, change / dt
+
+    def update(self, command: float, dt: float) -> float:
+        """
+        Move towards the command for dt seconds and return the new angle.
+
+        Parameters
+        ----------
+        command : float
+            Commanded rudder angle, rad; clipped to +/- max_angle. A non-finite command
+            holds the current angle.
+        dt : float
+            Time step, s (> 0).
+
+        Returns
+        -------
+        float
+            Rudder angle after the step, rad.
+
+        """
+        self._angle, self._rate = self.preview(command, dt)
+        return self._angle
+
+
+__all__ = ['RudderActuator']

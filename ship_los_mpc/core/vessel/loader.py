@@ -1,0 +1,57 @@
+"""Load a vessel model by name from the coefficient files in ``ship_los_mpc/data/vessels``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+from ship_los_mpc.core.vessel.abkowitz import PaperAbkowitzModel
+from ship_los_mpc.core.vessel.mariner import MarinerModel
+from ship_los_mpc.core.vessel.model import VesselModel
+import yaml
+
+DATA_DIR = Path(__file__).resolve().parent.parent.parent / 'data' / 'vessels'
+
+_FORMS = {'abkowitz_paper': PaperAbkowitzModel, 'mariner_nondimensional': MarinerModel}
+
+
+def available_vessels() -> tuple[str, ...]:
+    """Return the names of the vessel data files shipped with the package, sorted."""
+    return tuple(sorted(p.stem for p in DATA_DIR.glob('*.yaml')))
+
+
+def load_vessel(name: str) -> VesselModel:
+    """
+    Load a vessel model by name from ``ship_los_mpc/data/vessels/<name>.yaml``.
+
+    Parameters
+    ----------
+    name : str
+        Vessel name, one of :func:`available_vessels` (``osv_1to50``, ``mariner``).
+
+    Returns
+    -------
+    VesselModel
+        The model, in SI units.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the choices) or an invalid data file.
+
+    """
+    choices = available_vessels()
+    if name not in choices:
+        raise ValueError(f'unknown vessel model {name!r}; choose one of {", ".join(choices)}')
+    with open(DATA_DIR / f'{name}.yaml', encoding='utf-8') as stream:
+        data = yaml.safe_load(stream)
+    if not isinstance(data, Mapping):
+        raise ValueError(f'vessel {name!r}: the data file is not a mapping')
+    form = data.get('form')
+    if form not in _FORMS:
+        raise ValueError(f'vessel {name!r}: unknown form {form!r}; expected one of '
+                         f'{", ".join(_FORMS)}')
+    return _FORMS[form](data)
+
+
+__all__ = ['DATA_DIR', 'available_vessels', 'load_vessel']

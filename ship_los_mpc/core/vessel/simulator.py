@@ -1,0 +1,310 @@
+"""
+The RK4 vessel simulator (ocean current, measurement noise) and the state it reports.
+
+Conventions (see ``docs/architecture.md``): NED world frame, position (north, east) in m,
+heading psi clockwise from north in rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import math
+
+import numpy as np
+from ship_los_mpc.core.angles import wrap_to_pi
+from ship_los_mpc.core.settings import SimulatorConfig
+from ship_los_mpc.core.vessel.actuator import RudderActuator
+from ship_los_mpc.core.vessel.model import VesselModel
+
+# RK4 is stable for h |lambda| up to about 2.78 on the negative real axis; keep a margin.
+_RK4_STABLE_STEP = 2.0
+_MAX_SUBSTEPS = 100000
+
+
+@dataclass(frozen=True)
+class VesselState:
+    """
+    Snapshot of the simulated vessel.
+
+    Attributes
+    ----------
+    north, east : float
+        Position in the NED frame, m.
+    psi : float
+        Heading, rad, clockwise from north, wrapped to [-pi, pi).
+    u, v : float
+        Surge and sway speed relative to the water, m/s, body frame (x forward,
+        y starboard). Equal to the speed over ground when there is no current.
+    r : float
+        Yaw rate, rad/s (positive turns to starboard).
+    delta : float
+        Rudder angle actually applied, rad (positive turns to port).
+    delta_rate : float
+        Rudder rate of the last actuator update, rad/s.
+
+    """
+
+    north: float
+    east: float
+    psi: float
+    u: float
+    v: float
+    r: float
+    delta: float
+    delta_rate: float = 0.0
+
+    @property
+    def eta(self) -> np.ndarray:
+        """Return (north, east, psi): m, m, rad (NED)."""
+        return np.array([self.north, self.east, self.psi])
+
+    @property
+    def nu(self) -> np.ndarray:
+        """Return (u, v, r) relative to the water: m/s, m/s, rad/s (body)."""
+        return np.array([self.u, self.v, self.r])
+
+
+class VesselSimulator:
+    """
+    Integrate a vessel model with rudder actuator, ocean current and measurement noise.
+
+    The state integrated is (north, east, psi, u_r, v_r, r) with (u_r, v_r) the velocity
+    relative to the water. The hydrodynamics act on nu_r only and
+    ``eta_dot = R(psi) nu_r + v_c`` with the current velocity v_c in NED. For a constant
+    current this is exactly Fossen's irrotational-current formulation
+    (``M_RB nu_dot + C_RB(nu) nu = M_RB nu_r_dot + C_RB(nu_r) nu_r``). For the slowly
+    varying current it is exact when the pressure-gradient (Froude-Krylov) force of the
+    accelerating water on the hull (displaced mass = m) is counted; the omitted
+    difference to a model without it is ``M^-1 M_RB R^T v_c_dot``, of order
+    ``2 pi current_variation / current_period`` (5e-4 m/s^2 for a 0.05 m/s variation
+    over 600 s).
+
+    Parameters
+    ----------
+    model : VesselModel
+        The vessel model.
+    config : SimulatorConfig
+        Initial state, actuator limits, sub-steps, current and noise.
+    control_period : float
+        Duration of one :meth:`step`, s.
+
+    """
+
+    def __init__(self, model: VesselModel, config: SimulatorConfig,
+                 control_period: float) -> None:
+        if not (math.isfinite(control_period) and control_period > 0.0):
+            raise ValueError(f'control_period must be finite and positive, got '
+                             f'{control_period!r}')
+        self.model = model
+        self.control_period = float(control_period)
+        self._config = config
+        self._actuator = RudderActuator(config.rudder_max_angle, config.rudder_max_rate)
+        self._rng = np.random.default_rng(config.noise_seed)
+        self._time = 0.0
+        self._x = np.zeros(6)
+        self._state = self.initial_state()
+        self.reset()
+
+    @property
+    def config(self) -> SimulatorConfig:
+        """Return the configuration in force."""
+        return self._config
+
+    @property
+    def state(self) -> VesselState:
+        """Return the true state."""
+        return self._state
+
+    @property
+    def time(self) -> float:
+        """Return the simulated time since the last reset, s."""
+        return self._time
+
+    def configure(self, config: SimulatorConfig) -> None:
+        """
+        Apply a new configuration from the next step.
+
+        Current, noise and sub-step items act from the next call; the initial state,
+        the actuator limits and the noise seed (read-only parameters in the ROS layer)
+        take effect at the next :meth:`reset`.
+        """
+        self._config = config
+
+    def initial_state(self) -> VesselState:
+        """Return the initial state given by the configuration (rudder at zero)."""
+        c = self._config
+        surge = self.model.nominal_speed if c.initial_surge < 0.0 else c.initial_surge
+        return VesselState(north=c.initial_north, east=c.initial_east,
+                           psi=wrap_to_pi(c.initial_heading), u=surge, v=c.initial_sway,
+                           r=c.initial_yaw_rate, delta=0.0, delta_rate=0.0)
+
+    def reset(self, state: VesselState | None = None) -> VesselState:
+        """
+        Restart at ``state`` (default: the configured initial state) at time 0.
+
+        The actuator starts at ``state.delta`` (clipped to its limit) and the noise
+        generator is re-seeded with ``noise_seed``, so a reset run repeats exactly.
+        """
+        c = self._config
+        if state is None:
+            state = self.initial_state()
+        values = (state.north, state.east, state.psi, state.u, state.v, state.r, state.delta)
+        if not all(math.isfinite(x) for x in values):
+            raise ValueError(f'initial state must be finite, got {state!r}')
+        self._actuator = RudderActuator(c.rudder_max_angle, c.rudder_max_rate, state.delta)
+        self._rng = np.random.default_rng(c.noise_seed)
+        self._time = 0.0
+        self._x = np.array([state.north, state.east, wrap_to_pi(state.psi), state.u,
+                            state.v, state.r], dtype=float)
+        self._state = replace(state, psi=wrap_to_pi(state.psi), delta=self._actuator.angle,
+                              delta_rate=0.0)
+        return self._state
+
+    def _current(self, t: float) -> tuple[float, float]:
+        """Return the current velocity (north, east) at time t, m/s, NED."""
+        c = self._config
+        speed = c.current_speed
+        if c.current_variation > 0.0:
+            speed += c.current_variation * math.sin(2.0 * math.pi * t / c.current_period)
+        return speed * math.cos(c.current_direction), speed * math.sin(c.current_direction)
+
+    def current_velocity(self, time: float | None = None) -> np.ndarray:
+        """Return the current velocity (north, east), m/s, NED, at ``time`` (s; default now)."""
+        return np.array(self._current(self._time if time is None else time))
+
+    def ground_velocity(self) -> np.ndarray:
+        """Return the velocity over ground (north, east), m/s, NED, of the true state."""
+        s = self._state
+        cos_psi, sin_psi = math.cos(s.psi), math.sin(s.psi)
+        return (np.array([cos_psi * s.u - sin_psi * s.v, sin_psi * s.u + cos_psi * s.v])
+                + self.current_velocity())
+
+    def _derivative(self, x, t: float, delta: float) -> np.ndarray:
+        """Return d/dt of (north, east, psi, u_r, v_r, r) at time t, s."""
+        _, _, psi, u, v, r = x
+        cn, ce = self._current(t)
+        cos_psi, sin_psi = math.cos(psi), math.sin(psi)
+        du, dv, dr = self.model.accelerations(u, v, r, delta)
+        return np.array([cos_psi * u - sin_psi * v + cn, sin_psi * u + cos_psi * v + ce, r,
+                         du, dv, dr])
+
+    def _stable_step(self, x: np.ndarray, delta: float) -> float:
+        """Return the largest RK4 step (s) the local linearisation allows at state x."""
+        j_nu, _ = self.model.jacobian(x[3:], delta)
+        # Kinematics add only a bounded rotation; the stiffness is in the hydrodynamics.
+        # The row-sum norm bounds the spectral radius; the eigenvalues are only needed
+        # when that bound would shorten the configured sub-step.
+        bound = float(np.max(np.sum(np.abs(j_nu), axis=1)))
+        if not math.isfinite(bound):
+            return 0.0
+        nominal = self.control_period / self._config.integration_substeps
+        if bound * nominal <= _RK4_STABLE_STEP:
+            return _RK4_STABLE_STEP / bound if bound > 0.0 else math.inf
+        rho = float(np.max(np.abs(np.linalg.eigvals(j_nu))))
+        return _RK4_STABLE_STEP / rho if rho > 0.0 else math.inf
+
+    def _rk4(self, x: np.ndarray, t: float, h: float, delta: float) -> np.ndarray:
+        """Return the state after one classical RK4 step of h seconds (rudder held)."""
+        k1 = self._derivative(x, t, delta)
+        k2 = self._derivative(x + 0.5 * h * k1, t + 0.5 * h, delta)
+        k3 = self._derivative(x + 0.5 * h * k2, t + 0.5 * h, delta)
+        k4 = self._derivative(x + h * k3, t + h, delta)
+        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def step(self, delta_command: float) -> VesselState:
+        """
+        Advance one control period and return the new true state.
+
+        The period is split into ``integration_substeps`` equal RK4 sub-steps. The
+        actuator moves once per sub-step and is held within it. Where the local
+        linearisation says a sub-step would be unstable for RK4 (spectral radius of
+        d nu_dot / d nu times h above 2), or a sub-step gives a non-finite state, that
+        sub-step is shortened, so the result stays finite for finite inputs.
+
+        Parameters
+        ----------
+        delta_command : float
+            Commanded rudder angle, rad (positive turns to port). The actuator follows it
+            within its angle and rate limits; a non-finite command holds the rudder.
+
+        Returns
+        -------
+        VesselState
+            State at ``time`` + control_period.
+
+        """
+        period = self.control_period
+        nominal = period / self._config.integration_substeps
+        smallest = period / _MAX_SUBSTEPS
+        t0 = self._time
+        x = self._x
+        elapsed = 0.0
+        angle, _ = self._actuator.preview(delta_command, nominal)
+        stable = self._stable_step(x, angle)
+        with np.errstate(over='ignore', invalid='ignore'):
+            while True:
+                remaining = period - elapsed
+                h = min(remaining, nominal, max(stable, smallest))
+                while True:
+                    angle, _ = self._actuator.preview(delta_command, h)
+                    try:
+                        candidate = self._rk4(x, t0 + elapsed, h, angle)
+                    except (OverflowError, ValueError):
+                        candidate = None
+                    if candidate is not None and np.all(np.isfinite(candidate)):
+                        # Reject a step across which the stiffness grew past the bound.
+                        stable = self._stable_step(candidate, angle)
+                        if h <= max(stable, smallest):
+                            break
+                        h = max(min(stable, 0.5 * h), smallest)
+                        continue
+                    if h <= smallest:
+                        raise FloatingPointError('vessel simulation diverged at '
+                                                 f'{self._state!r}')
+                    h = max(0.25 * h, smallest)
+                self._actuator.update(delta_command, h)
+                x = candidate
+                elapsed += h
+                if h >= remaining * (1.0 - 1e-9):
+                    break
+        x[2] = wrap_to_pi(x[2])
+        self._x = x
+        self._time = t0 + period
+        self._state = VesselState(north=float(x[0]), east=float(x[1]), psi=float(x[2]),
+                                  u=float(x[3]), v=float(x[4]), r=float(x[5]),
+                                  delta=self._actuator.angle,
+                                  delta_rate=self._actuator.rate)
+        return self._state
+
+    def measure(self) -> VesselState:
+        """
+        Return what the navigation sensors report, with seeded Gaussian noise.
+
+        Position and heading are the true ones; surge and sway are the velocity over
+        ground in body axes (true water-relative velocity plus the current, what a GNSS/INS
+        and ``odom`` report); the rudder angle and rate are returned as applied. Noise is
+        drawn for position (north, east), heading (wrapped), surge and sway speed and yaw
+        rate with the standard deviations of the configuration. Six normal variates are
+        drawn per call whatever the deviations, so the noise sequence depends only on the
+        seed and the number of calls. Without current and noise the true state is returned.
+        """
+        c = self._config
+        s = self._state
+        current_north, current_east = self._current(self._time)
+        cos_psi, sin_psi = math.cos(s.psi), math.sin(s.psi)
+        n = self._rng.standard_normal(6)
+        stds = (c.noise_position_std, c.noise_position_std, c.noise_heading_std,
+                c.noise_velocity_std, c.noise_velocity_std, c.noise_yaw_rate_std)
+        values = [s.north, s.east, s.psi,
+                  s.u + cos_psi * current_north + sin_psi * current_east,
+                  s.v - sin_psi * current_north + cos_psi * current_east, s.r]
+        for i, std in enumerate(stds):
+            if std > 0.0:
+                values[i] += std * float(n[i])
+        if c.noise_heading_std > 0.0:
+            values[2] = wrap_to_pi(values[2])
+        return replace(s, north=values[0], east=values[1], psi=values[2], u=values[3],
+                       v=values[4], r=values[5])
+
+
+__all__ = ['VesselSimulator', 'VesselState']
