@@ -118,7 +118,8 @@ def iter_items(cls) -> Iterator[tuple[str, type, Any, Spec]]:
     for f in fields(cls):
         if 'spec' not in f.metadata:
             continue
-        default = f.default if f.default is not MISSING else f.default_factory()
+        factory = typing.cast(typing.Callable[[], Any], f.default_factory)
+        default = f.default if f.default is not MISSING else factory()
         yield f.name, _base_type(cls, f), default, spec_of(f)
 
 

@@ -28,7 +28,9 @@ import math
 import numpy as np
 
 from ship_los_mpc.core.angles import wrap_to_pi
+from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.reference import path_errors
+from ship_los_mpc.core.settings import GuidanceConfig
 
 LOS_LAWS = ('paper', 'crab')
 
@@ -192,6 +194,39 @@ class Route:
         """Return a readable description of the route."""
         return (f'Route(waypoints={self._waypoints.tolist()}, '
                 f'acceptance_radius={self._acceptance_radius})')
+
+
+def build_route(config: GuidanceConfig, prefix: str = '') -> Route:
+    """
+    Return the validated route of a guidance configuration.
+
+    The one validation of a configured route: the offline loader and ``los_guidance`` (at
+    start-up and for a live change) both call it, so a route is accepted or refused alike.
+
+    Parameters
+    ----------
+    config : GuidanceConfig
+        Uses route_north, route_east (m, NED) and acceptance_radius (m).
+    prefix : str
+        Prefix of the parameter names in errors (``los_guidance.`` offline).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``route_north`` for bad waypoints, ``acceptance_radius`` for a radius the
+        waypoints cannot take.
+
+    """
+    try:
+        # A vanishing radius isolates the waypoints' own faults from the radius's.
+        Route.from_arrays(config.route_north, config.route_east, 1e-12)
+    except RouteError as error:
+        raise ConfigError(prefix + 'route_north', str(error)) from None
+    try:
+        return Route.from_arrays(config.route_north, config.route_east,
+                                 config.acceptance_radius)
+    except RouteError as error:
+        raise ConfigError(prefix + 'acceptance_radius', str(error)) from None
 
 
 @dataclass(frozen=True)

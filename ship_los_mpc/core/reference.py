@@ -2,8 +2,8 @@
 Path-frame quantities shared by guidance, the controller node and the offline runner.
 
 The controller node receives the active segment (origin and path angle) and the LOS heading
-from guidance, and recomputes the path errors from odometry with these functions; the offline
-runner calls the same functions, so both see bit-for-bit the same controller input.
+from guidance, and builds its input from odometry with :func:`control_input`; the offline
+runner calls the same function, so both see bit-for-bit the same controller input.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ship_los_mpc.core.angles import wrap_to_pi
+from ship_los_mpc.core.control_types import ControlInput
 
 
 def path_errors(north: float, east: float, psi: float, origin_north: float,
@@ -62,6 +63,43 @@ def relative_reference(psi_ref: float, psi_path: float) -> float:
 
     """
     return wrap_to_pi(psi_ref - psi_path)
+
+
+def control_input(odometry: tuple[float, float, float, float, float, float],
+                  segment: tuple[float, float, float], psi_ref: float,
+                  delta_applied: float) -> tuple[ControlInput, float]:
+    """
+    Return the controller's input of one step and the along-track distance.
+
+    Parameters
+    ----------
+    odometry : tuple of float
+        (north, east, psi, u, v, r): position in m (NED), heading in rad (NED), surge and
+        sway speed in m/s and yaw rate in rad/s (body, FRD), as odometry reports them.
+    segment : tuple of float
+        (origin_north, origin_east, psi_path) of the active segment: its start waypoint
+        in m (NED) and its path angle in rad (NED).
+    psi_ref : float
+        Desired (LOS) heading of guidance, rad, NED.
+    delta_applied : float
+        Rudder angle actually applied, rad, positive turns to port.
+
+    Returns
+    -------
+    inp : ControlInput
+        e (m) and psi_bar (rad) from :func:`path_errors`, psi_los_bar from
+        :func:`relative_reference` (rad), crab angle 0 (the LOS heading of guidance has it
+        already), u, v, r and the applied rudder.
+    along : float
+        Distance along the path from the segment start, m.
+
+    """
+    north, east, psi, u, v, r = odometry
+    origin_north, origin_east, psi_path = segment
+    along, e, psi_bar = path_errors(north, east, psi, origin_north, origin_east, psi_path)
+    inp = ControlInput(e=e, psi_bar=psi_bar, psi_los_bar=relative_reference(psi_ref, psi_path),
+                       crab_angle=0.0, u=u, v=v, r=r, delta_applied=delta_applied)
+    return inp, along
 
 
 def predicted_positions(predicted: np.ndarray, along0: float, origin_north: float,

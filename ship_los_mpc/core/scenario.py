@@ -17,10 +17,11 @@ from typing import Any, Mapping
 import numpy as np
 
 from ship_los_mpc.core import config as cfg
-from ship_los_mpc.core.controller import ControlInput, make_controller
-from ship_los_mpc.core.guidance import LosGuidance, Route, RouteError
+from ship_los_mpc.core.controller import make_controller
+from ship_los_mpc.core.guidance import build_route, LosGuidance
 from ship_los_mpc.core.metrics import compute_metrics
-from ship_los_mpc.core.reference import path_errors, relative_reference
+from ship_los_mpc.core.reference import control_input
+from ship_los_mpc.core.run_log import COLUMN_TYPES, log_arrays, LOG_COLUMNS, LogRow
 from ship_los_mpc.core.settings import (check_controller_timing, ControllerConfig,
                                         GuidanceConfig, SharedConfig, SimulatorConfig)
 from ship_los_mpc.core.vessel import load_vessel, VesselSimulator
@@ -36,11 +37,6 @@ NODE_GROUPS = {
 ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
 #: Sections read by nodes the offline run does not start (validated by those nodes).
 OTHER_SECTIONS = ('mcap_recorder',)
-
-LOG_COLUMNS = ('t', 'north', 'east', 'psi', 'u', 'v', 'r', 'delta', 'delta_cmd', 'e',
-               'psi_bar', 'psi_bar_ref', 'l_bar', 'segment', 'finished', 'solve_time',
-               'iterations', 'status', 'fallback')
-
 
 #: The paper's two studies: (parameter file, label) in the order of the report.
 PAPER_RUNS = (
@@ -190,16 +186,7 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) 
     except cfg.ConfigError as exc:
         raise cfg.ConfigError('mpc_controller.' + exc.name, exc.reason) from None
     guidance = built['los_guidance']
-    try:
-        # A vanishing radius isolates the waypoints' own faults from the radius's, so the
-        # error names the item to change, as los_guidance does.
-        Route.from_arrays(guidance.route_north, guidance.route_east, 1e-12)
-    except RouteError as exc:
-        raise cfg.ConfigError('los_guidance.route_north', str(exc)) from None
-    try:
-        Route.from_arrays(guidance.route_north, guidance.route_east, guidance.acceptance_radius)
-    except RouteError as exc:
-        raise cfg.ConfigError('los_guidance.acceptance_radius', str(exc)) from None
+    build_route(guidance, prefix='los_guidance.')
     return Scenario(path=str(path), shared=built['shared'],
                     simulator=built['vessel_simulator'], guidance=guidance,
                     controller=built['mpc_controller'])
@@ -239,35 +226,32 @@ def run_offline(scenario: Scenario) -> RunResult:
     model = load_vessel(scenario.shared.vessel_model)
     sim = VesselSimulator(model, scenario.simulator, period)
     g = scenario.guidance
-    route = Route.from_arrays(g.route_north, g.route_east, g.acceptance_radius)
+    route = build_route(g)
     guidance = LosGuidance(route, g.lookahead, g.los_law)
     controller = make_controller(model, scenario.controller, period)
-    rows: list[tuple] = []
+    rows: list[LogRow] = []
     finished = False
     while True:
         x = sim.measure()
         out = guidance.update(x.north, x.east, x.psi, x.u, x.v)
         finished = out.finished
-        row = [sim.time, x.north, x.east, x.psi, x.u, x.v, x.r, x.delta]
+        vessel = (x.north, x.east, x.psi, x.u, x.v, x.r, x.delta)
         if finished or sim.time >= scenario.simulator.time_limit:
-            rows.append(tuple(row + [np.nan, out.e, out.psi_bar, out.psi_bar_ref, np.nan,
-                                     out.segment, finished, np.nan, 0, 'stopped', 'none']))
+            rows.append(LogRow.final(sim.time, vessel, out.e, out.psi_bar, out.psi_bar_ref,
+                                     out.segment, finished))
             break
         origin = route.waypoints[out.segment]
-        _, e, psi_bar = path_errors(x.north, x.east, x.psi, origin[0], origin[1],
-                                    out.psi_path)
-        psi_bar_ref = relative_reference(out.psi_ref, out.psi_path)
-        result = controller.step(ControlInput(
-            e=e, psi_bar=psi_bar, psi_los_bar=psi_bar_ref, crab_angle=0.0, u=x.u, v=x.v,
-            r=x.r, delta_applied=x.delta))
-        solve_time = result.solve_time if result.predicted is not None else np.nan
-        rows.append(tuple(row + [result.delta, e, psi_bar, psi_bar_ref, result.l_bar,
-                                 out.segment, False, solve_time, result.iterations,
-                                 result.status, result.fallback]))
+        inp, _ = control_input(vessel[:6], (origin[0], origin[1], out.psi_path), out.psi_ref,
+                               x.delta)
+        result = controller.step(inp)
+        rows.append(LogRow(
+            sim.time, *vessel, delta_cmd=result.delta, e=inp.e, psi_bar=inp.psi_bar,
+            psi_bar_ref=inp.psi_los_bar, l_bar=result.l_bar, segment=out.segment,
+            finished=False,
+            solve_time=result.solve_time if result.predicted is not None else np.nan,
+            iterations=result.iterations, status=result.status, fallback=result.fallback))
         sim.step(result.delta)
-    log = {name: np.array([row[i] for row in rows]) for i, name in enumerate(LOG_COLUMNS)}
-    log['finished'] = log['finished'].astype(bool)
-    log['segment'] = log['segment'].astype(int)
+    log = log_arrays(rows)
     metrics = compute_metrics(log, limit_in_force(scenario), period)
     return RunResult(log=log, metrics=metrics, finished=finished)
 
@@ -295,11 +279,12 @@ def read_log_csv(path: str | Path) -> dict[str, np.ndarray]:
     log: dict[str, np.ndarray] = {}
     for i, name in enumerate(header):
         column = [row[i] for row in rows]
-        if name in ('status', 'fallback'):
+        kind = COLUMN_TYPES.get(name, float)
+        if kind is str:
             log[name] = np.array(column)
-        elif name == 'finished':
+        elif kind is bool:
             log[name] = np.array([c == 'True' for c in column])
-        elif name in ('segment', 'iterations'):
+        elif kind is int:
             log[name] = np.array([int(float(c)) for c in column])
         else:
             log[name] = np.array([float(c) for c in column])

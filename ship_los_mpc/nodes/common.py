@@ -19,7 +19,6 @@ from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -29,10 +28,8 @@ from ship_los_mpc.contract import EXIT_CONFIG, MAP_FRAME, nanoseconds_to_sec_nan
 from ship_los_mpc.core.config import ConfigError, iter_items
 from ship_los_mpc.core.settings import SharedConfig, SimulatorConfig
 from ship_los_mpc.core.vessel import load_vessel, VesselModel
+from ship_los_mpc.nodes.rclpy_private import events_executor, RCLError
 from std_msgs.msg import Header
-
-#: Raised by rclpy.init for arguments rcl refuses (a parameter file it cannot read).
-RCLError = _rclpy.RCLError
 
 #: Longest wait of one executor pass, s: the spin loop checks for a stop request after it.
 SPIN_WAIT = 0.1
@@ -124,18 +121,13 @@ def make_executor(context: Optional[rclpy.Context] = None):
     """
     Return rclpy's events executor for ``context``, or a SingleThreadedExecutor without it.
 
-    The events executor (C++, ``rclpy.experimental``) dispatches each callback without
-    rebuilding a wait set, which costs the SingleThreadedExecutor about a third of a
-    node's CPU time in lockstep. Drive it with ``spin_once(timeout_sec)`` only: in rclpy
-    7.1.6 its ``spin()`` and a ``spin_once()`` without a timeout busy-wait and run no
-    callback; ``spin_once`` with a timeout returns after one callback.
+    The events executor costs the nodes about a third less CPU time in lockstep than the
+    SingleThreadedExecutor, which rebuilds a wait set for every callback; see
+    :func:`ship_los_mpc.nodes.rclpy_private.events_executor` for how to drive it.
     """
     context = rclpy.get_default_context() if context is None else context
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:  # rclpy before 7.1
-        return SingleThreadedExecutor(context=context)
-    return EventsExecutor(context=context)
+    executor = events_executor(context)
+    return executor if executor is not None else SingleThreadedExecutor(context=context)
 
 
 def spin(node: Node, stop: Callable[[], bool] = lambda: False) -> None:

@@ -33,7 +33,7 @@ from ship_los_mpc.contract import diagnostic_bool, GuidanceKey as K, MAP_FRAME, 
     stamp_to_nanoseconds
 from ship_los_mpc.contract import diagnostic_number as _number
 from ship_los_mpc.core.config import ConfigError
-from ship_los_mpc.core.guidance import LosGuidance, Route, RouteError
+from ship_los_mpc.core.guidance import build_route, LosGuidance
 from ship_los_mpc.core.settings import GuidanceConfig
 from ship_los_mpc.nodes.common import all_finite, header, LATCHED_QOS, ned_of_pose, \
     plausible_odometry, pose_stamped, pose_values, run_node, STREAM_QOS
@@ -47,29 +47,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 CIRCLE_POINTS = 25
 #: Items whose change rebuilds the route.
 ROUTE_ITEMS = ('route_north', 'route_east', 'acceptance_radius')
-
-
-def build_route(config: GuidanceConfig) -> Route:
-    """
-    Return the validated route of a guidance configuration.
-
-    Raises
-    ------
-    ConfigError
-        Naming ``route_north`` for bad waypoints, ``acceptance_radius`` for a radius the
-        waypoints cannot take.
-
-    """
-    try:
-        # A vanishing radius isolates the waypoints' own faults from the radius's.
-        Route.from_arrays(config.route_north, config.route_east, 1e-12)
-    except RouteError as error:
-        raise ConfigError('route_north', str(error)) from None
-    try:
-        return Route.from_arrays(config.route_north, config.route_east,
-                                 config.acceptance_radius)
-    except RouteError as error:
-        raise ConfigError('acceptance_radius', str(error)) from None
 
 
 def _check_route(configs) -> None:

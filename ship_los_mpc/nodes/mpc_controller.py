@@ -51,9 +51,8 @@ from ship_los_mpc.contract import ControllerKey as K, diagnostic_bool
 from ship_los_mpc.contract import diagnostic_number as _number, seconds_to_nanoseconds, \
     stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
-from ship_los_mpc.core.controller import ControlInput, Controller
-from ship_los_mpc.core.reference import path_errors, predicted_positions, \
-    relative_reference
+from ship_los_mpc.core.controller import Controller
+from ship_los_mpc.core.reference import control_input, predicted_positions
 from ship_los_mpc.core.settings import check_controller_timing, ControllerConfig, SharedConfig
 from ship_los_mpc.nodes.common import all_finite, configured_vessel, header, LATCHED_QOS, \
     nanoseconds_to_stamp, ned_of_pose, plausible_odometry, pose_values, run_node, STREAM_QOS
@@ -282,13 +281,9 @@ class MpcControllerNode(Node):
 
     def _act(self, ns: int, parts: dict[str, Any]) -> None:
         self._apply_config()
-        north, east, psi, u, v, r = parts['odom']
-        origin_north, origin_east, psi_path = parts['segment']
-        along, e, psi_bar = path_errors(north, east, psi, origin_north, origin_east,
-                                        psi_path)
-        psi_bar_ref = relative_reference(parts['los'], psi_path)
-        inp = ControlInput(e=e, psi_bar=psi_bar, psi_los_bar=psi_bar_ref, crab_angle=0.0,
-                           u=u, v=v, r=r, delta_applied=parts['rudder'])
+        inp, along = control_input(parts['odom'], parts['segment'], parts['los'],
+                                   parts['rudder'])
+        e, psi_bar, psi_bar_ref = inp.e, inp.psi_bar, inp.psi_los_bar
         if not inp.is_finite():
             self._act_safe(ns, 'non_finite_input', DiagnosticStatus.ERROR,
                            'non-finite controller input: rudder midships')
@@ -319,8 +314,9 @@ class MpcControllerNode(Node):
             self._input_age(ns))
         self._l_bar_pub.publish(Float64(data=l_bar))
         if result.predicted is not None:
+            origin_north, origin_east, psi_path = parts['segment']
             positions = predicted_positions(result.predicted, along, origin_north,
-                                            origin_east, psi_path, u, self._period)
+                                            origin_east, psi_path, inp.u, self._period)
             values = []
             for (p_north, p_east), state in zip(positions, result.predicted):
                 if all_finite(p_north, p_east, state[1]):

@@ -36,6 +36,7 @@ from rclpy.parameter import Parameter
 from ship_los_mpc.core.config import build, check, coerce, ConfigError, iter_items, Spec, \
     updated
 from ship_los_mpc.core.settings import SharedConfig
+from ship_los_mpc.nodes.rclpy_private import parameter_overrides
 
 #: Words used in messages for each item kind.
 KIND_WORDS = {float: 'a number', int: 'an integer', bool: 'true or false', str: 'a string',
@@ -227,9 +228,8 @@ class NodeParameters:
         # rclpy silently ignores overrides of undeclared parameters, so a misspelt name
         # would run with the default. Shared items are allowed in every node: the ``/**``
         # section of a graph's file holds them and rclpy hands that section to all nodes.
-        # rclpy offers no public view of the overrides.
         shared = {name for name, *_ in iter_items(SharedConfig)}
-        for name in sorted(self._node._parameter_overrides):
+        for name in sorted(parameter_overrides(self._node)):
             if not (self._node.has_parameter(name) or name in shared
                     or name.startswith(ROS_PARAMETER_PREFIXES)):
                 raise ConfigError(name, 'unknown parameter')

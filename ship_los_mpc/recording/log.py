@@ -2,7 +2,7 @@
 Turn a recording of the node graph into the offline runner's log dict.
 
 The report computes every figure from the recorded messages alone, in the layout of
-:data:`ship_los_mpc.core.scenario.LOG_COLUMNS`, so that
+:class:`ship_los_mpc.core.run_log.LogRow`, so that
 :func:`ship_los_mpc.core.metrics.compute_metrics` sees the same arrays for a recording and
 for the offline run of the same scenario. Topics, frames and signs are those of
 ``docs/topics.md``; frames are converted by :mod:`ship_los_mpc.frames` only.
@@ -52,10 +52,12 @@ import numpy as np
 
 from ship_los_mpc import contract as c
 from ship_los_mpc import frames
-from ship_los_mpc.contract import ControllerKey, GuidanceKey, stamp_to_nanoseconds
+from ship_los_mpc.contract import stamp_to_nanoseconds
 from ship_los_mpc.core.angles import wrap_to_pi
 from ship_los_mpc.core.reference import path_errors, relative_reference
-from ship_los_mpc.core.scenario import LOG_COLUMNS
+from ship_los_mpc.core.run_log import log_from_columns
+from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, \
+    odometry_values, rudder_angle, statuses
 from ship_los_mpc.recording.reader import read_recording
 
 #: Topics the log is built from (names without the leading slash).
@@ -85,8 +87,9 @@ class RecordedRun:
     path : pathlib.Path
         The recording.
     log : dict of numpy.ndarray
-        One row per odometry message, columns :data:`LOG_COLUMNS`; NaN (floats), 0
-        (iterations) or '' (strings) where a topic had no message for that row.
+        One row per odometry message, the columns of
+        :class:`~ship_los_mpc.core.run_log.LogRow`; NaN (floats), 0 (iterations) or ''
+        (strings) where a topic had no message for that row.
     psi_path : numpy.ndarray
         Path angle of the active segment per row, rad, NED (NaN where unknown).
     waypoints : numpy.ndarray or None
@@ -219,38 +222,24 @@ def _by_stamp(entries: list) -> dict[int, Any]:
     return table
 
 
-def _statuses(entries: list) -> tuple[dict[int, dict], dict[int, dict]]:
-    """Return the guidance's and the controller's diagnostics key-values by stamp."""
-    guidance: dict[int, dict] = {}
-    controller: dict[int, dict] = {}
+def _statuses(entries: list) -> tuple[dict[int, GuidanceStatus], dict[int, ControllerStatus]]:
+    """Return the guidance's and the controller's statuses by stamp, parsed."""
+    guidance: dict[int, GuidanceStatus] = {}
+    controller: dict[int, ControllerStatus] = {}
     for _, message in entries:
         ns = stamp_ns(message.header)
-        for status in message.status:
-            values = {pair.key: pair.value for pair in status.values}
-            if GuidanceKey.SEGMENT in values and GuidanceKey.FINISHED in values:
-                guidance[ns] = values
-            elif (ControllerKey.SOLVE_TIME in values
-                  or ControllerKey.SOLVE_TIME_LEGACY in values):
-                # The answer to an odometry message carries the command; a report of
-                # stale input stamped with the same time must not replace it.
-                if ControllerKey.DELTA_COMMAND in values or ns not in controller:
-                    controller[ns] = values
+        for status in statuses(message):
+            if isinstance(status, GuidanceStatus):
+                guidance[ns] = status
+            # The answer to an odometry message carries the command; a report of stale
+            # input stamped with the same time must not replace it.
+            elif status.has_command or ns not in controller:
+                controller[ns] = status
     return guidance, controller
-
-
-def _parse_float(text: str | None) -> float:
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def _text(text: str | None) -> str:
     return '' if text is None else str(text)
-
-
-def _parse_bool(text: str | None) -> bool | None:
-    return {'true': True, 'false': False}.get(str(text).strip().lower())
 
 
 def _path_waypoints(message) -> np.ndarray:
@@ -365,27 +354,25 @@ class _Builder:
             [stamp_ns(m.header) for _, m in messages.get(c.ODOM, [])], dtype=np.int64))
         self.guidance, self.controller = _statuses(messages.get(c.DIAGNOSTICS, []))
 
-    def _column(self, source: dict, key: str, parse, default):
-        return [parse(source[int(s)].get(key)) if int(s) in source else default
+    def _column(self, source: dict, name: str, default, parse=None):
+        """Return field ``name`` of the status of each row, ``default`` without one."""
+        if parse is None:
+            return [getattr(source[int(s)], name) if int(s) in source else default
+                    for s in self.stamps]
+        return [parse(getattr(source[int(s)], name)) if int(s) in source else default
                 for s in self.stamps]
 
     def vessel(self) -> dict:
         n = self.n
         north, east, psi, u, v, r, delta = (np.full(n, np.nan) for _ in range(7))
         for i, message in enumerate(self.odom):
-            pose, twist = message.pose.pose, message.twist.twist
-            north[i], east[i] = frames.enu_to_ned_position(pose.position.x,
-                                                           pose.position.y)
-            q = pose.orientation
-            psi[i] = frames.quaternion_to_heading(q.x, q.y, q.z, q.w)
-            u[i], v[i], r[i] = frames.flu_to_frd_velocity(twist.linear.x, twist.linear.y,
-                                                          twist.angular.z)
+            north[i], east[i], psi[i], u[i], v[i], r[i] = odometry_values(message)
         joints = _by_stamp(self.messages.get(c.JOINT_STATES, []))
         for i, s in enumerate(self.stamps):
             message = joints.get(int(s))
-            names = list(message.name) if message is not None else []
-            if c.RUDDER_JOINT in names and names.index(c.RUDDER_JOINT) < len(message.position):
-                delta[i] = float(message.position[names.index(c.RUDDER_JOINT)])
+            angle = rudder_angle(message) if message is not None else None
+            if angle is not None:
+                delta[i] = angle
         return {'t': self.stamps / 1e9, 'north': north, 'east': east, 'psi': psi, 'u': u,
                 'v': v, 'r': r, 'delta': delta}
 
@@ -395,7 +382,7 @@ class _Builder:
         routes = [(lt, w) for lt, w in routes if len(w) >= 2]
         segments = _by_stamp(self.messages.get(c.ACTIVE_SEGMENT, []))
         los_points = _by_stamp(self.messages.get(c.LOS_POINT, []))
-        announced = self._column(self.guidance, GuidanceKey.SEGMENT, _parse_float, math.nan)
+        announced = self._column(self.guidance, 'segment', math.nan)
         segment = np.zeros(n, dtype=int)
         psi_path, psi_bar, psi_bar_ref, e_pose = (np.full(n, np.nan) for _ in range(4))
         current, last_start, unmatched = 0, None, False
@@ -455,7 +442,7 @@ class _Builder:
     def _finished(self) -> np.ndarray:
         finished = np.zeros(self.n, dtype=bool)
         if self.guidance:
-            flags = self._column(self.guidance, GuidanceKey.FINISHED, _parse_bool, None)
+            flags = self._column(self.guidance, 'finished', None)
             if any(flags):
                 finished[flags.index(True):] = True
             return finished
@@ -467,31 +454,27 @@ class _Builder:
         return finished
 
     def control(self) -> tuple[dict, list, list]:
-        key = ControllerKey
         column = functools.partial(self._column, self.controller)
-        solve_time = np.array(column(key.SOLVE_TIME, _parse_float, math.nan))
-        legacy = np.array(column(key.SOLVE_TIME_LEGACY, _parse_float, math.nan))
-        solve_time = np.where(np.isfinite(solve_time), solve_time, legacy)
-        status = np.array(column(key.STATUS, _text, ''), dtype=object)
+        solve_time = np.array(column('solve_time', math.nan))
+        status = np.array(column('status', '', _text), dtype=object)
         # Offline, a step without a prediction (the PID, a held fallback) has no solve time.
         solve_time[status == 'pid'] = np.nan
         if c.PREDICTED_PATH in self.messages:
             predicted = _by_stamp(self.messages[c.PREDICTED_PATH])
             solve_time[[int(s) not in predicted for s in self.stamps]] = np.nan
-        count = column(key.ITERATIONS, _parse_float, 0.0)
-        iterations = np.array([int(n) if math.isfinite(n) else 0 for n in count], dtype=int)
-        fallback = np.array(column(key.FALLBACK, _text, ''), dtype=object)
-        delta_cmd = np.array(column(key.DELTA_COMMAND, _parse_float, math.nan))
+        iterations = np.array(column('iterations', 0), dtype=int)
+        fallback = np.array(column('fallback', '', _text), dtype=object)
+        delta_cmd = np.array(column('delta_command', math.nan))
         # The controller answers each stamp once, in order.
         every = np.arange(self.n)
         topic = _in_order(every, self.messages.get(c.RUDDER_COMMAND, []), self.n)
         delta_cmd = np.where(np.isfinite(delta_cmd), delta_cmd, topic)
-        l_bar = np.array(column(key.L_BAR, _parse_float, math.nan))
+        l_bar = np.array(column('l_bar', math.nan))
         if not np.isfinite(l_bar).any():
             l_bar = _in_order(every, self.messages.get(c.LOS_PARAMETER, []), self.n)
-        limits = [_parse_float(self.controller[int(s)].get(ControllerKey.DELTA_MAX))
+        limits = [self.controller[int(s)].delta_max
                   for s in self.stamps if int(s) in self.controller]
-        periods = [_parse_float(self.controller[int(s)].get(ControllerKey.CONTROL_PERIOD))
+        periods = [self.controller[int(s)].control_period
                    for s in self.stamps if int(s) in self.controller]
         columns = {'delta_cmd': delta_cmd, 'l_bar': l_bar, 'solve_time': solve_time,
                    'iterations': iterations, 'status': status.astype(str),
@@ -514,7 +497,8 @@ def build_log(messages: Mapping[str, list], path: str | Path = '') -> RecordedRu
     Returns
     -------
     RecordedRun
-        The log (columns :data:`LOG_COLUMNS`) and what else the report needs.
+        The log (the columns of :class:`~ship_los_mpc.core.run_log.LogRow`) and what else
+        the report needs.
 
     """
     builder = _Builder(messages)
@@ -540,7 +524,7 @@ def build_log(messages: Mapping[str, list], path: str | Path = '') -> RecordedRu
                                 f'rudder angle or cross-track error left out')
         log = {name: column[:stop] for name, column in log.items()}
         psi_path = psi_path[:stop]
-    log = {name: log[name] for name in LOG_COLUMNS}
+    log = log_from_columns(log)
     delta_max, source, period, warnings = _limits(log['delta'], limits, periods, log['t'])
     builder.warnings.extend(warnings)
     for topic in (c.JOINT_STATES, c.ACTIVE_SEGMENT, c.DIAGNOSTICS):

@@ -8,7 +8,7 @@ the graph: it records odometry, rudder angle and the guidance and controller dia
 and ends the run when guidance reports the route complete or the simulated time reaches
 ``time_limit``. Then it stops the nodes (SIGINT, then SIGTERM, then SIGKILL, each after a
 timeout) and writes ``DIR/trajectory.csv`` in the columns of the offline ``simulate``
-(:data:`ship_los_mpc.core.scenario.LOG_COLUMNS`), ``DIR/metrics.json`` and the node logs in
+(:class:`ship_los_mpc.core.run_log.LogRow`), ``DIR/metrics.json`` and the node logs in
 ``DIR/logs/``.
 
 Start-up order: extra nodes (the recorder), guidance and controller first; once they are
@@ -36,14 +36,14 @@ import threading
 import time
 from typing import Any, Callable, Mapping, Optional, Sequence
 
-import numpy as np
-
 from ship_los_mpc import contract as c
-from ship_los_mpc.contract import ControllerKey, EXIT_CONFIG, EXIT_GRAPH_FAILURE, \
-    EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_OK, GuidanceKey, stamp_to_nanoseconds
+from ship_los_mpc.contract import EXIT_CONFIG, EXIT_GRAPH_FAILURE, EXIT_INCOMPLETE, \
+    EXIT_INTERRUPTED, EXIT_OK, stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
-from ship_los_mpc.core.scenario import limit_in_force, load_scenario, LOG_COLUMNS, Scenario, \
-    write_log_csv
+from ship_los_mpc.core.run_log import log_arrays, LogRow
+from ship_los_mpc.core.scenario import limit_in_force, load_scenario, Scenario, write_log_csv
+from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, \
+    odometry_values, rudder_angle, statuses
 
 
 @contextlib.contextmanager
@@ -94,6 +94,9 @@ SIGTERM_TIMEOUT = 3.0
 STARTUP_TIMEOUT = 60.0
 #: Wall-clock seconds to wait for the last pieces of the final step.
 FINAL_GRACE = 2.0
+#: What a step without a guidance or controller status reads as.
+NO_GUIDANCE = GuidanceStatus.from_values({})
+NO_CONTROLLER = ControllerStatus.from_values({})
 
 
 @dataclass(frozen=True)
@@ -340,17 +343,8 @@ class _Monitor:
         return self.rows.setdefault(stamp_to_nanoseconds(stamp), {})
 
     def _on_odom(self, msg) -> None:
-        from ship_los_mpc import frames
-        pose, twist = msg.pose.pose, msg.twist.twist
-        north, east = frames.enu_to_ned_position(pose.position.x, pose.position.y)
-        q = pose.orientation
-        try:
-            psi = frames.quaternion_to_heading(q.x, q.y, q.z, q.w)
-        except ValueError:
-            psi = math.nan
-        u, v, r = frames.flu_to_frd_velocity(twist.linear.x, twist.linear.y, twist.angular.z)
         row = self._row(msg.header.stamp)
-        row['odom'] = (north, east, psi, u, v, r)
+        row['odom'] = odometry_values(msg, strict=False)
         row['arrived'] = time.monotonic()
         ns = stamp_to_nanoseconds(msg.header.stamp)
         if ns > self.newest:
@@ -358,23 +352,22 @@ class _Monitor:
             self.last_progress = time.monotonic()
 
     def _on_joint(self, msg) -> None:
-        if c.RUDDER_JOINT in msg.name:
-            index = list(msg.name).index(c.RUDDER_JOINT)
-            if index < len(msg.position):
-                self._row(msg.header.stamp)['delta'] = float(msg.position[index])
+        angle = rudder_angle(msg)
+        if angle is not None:
+            self._row(msg.header.stamp)['delta'] = angle
 
     def _on_diagnostics(self, msg) -> None:
-        for status in msg.status:
-            if status.name in (c.GUIDANCE_STATUS, c.CONTROLLER_STATUS):
-                key = 'guidance' if status.name == c.GUIDANCE_STATUS else 'controller'
-                if key == 'controller' and self.first_control_at is None:
-                    self.first_control_at = time.monotonic()
-                values = {kv.key: kv.value for kv in status.values}
-                self._row(msg.header.stamp)[key] = values
-                if key == 'guidance' and values.get(GuidanceKey.FINISHED) == 'true':
+        for status in statuses(msg):
+            if isinstance(status, GuidanceStatus):
+                self._row(msg.header.stamp)['guidance'] = status
+                if status.finished:
                     ns = stamp_to_nanoseconds(msg.header.stamp)
                     if self.finished_stamp is None or ns < self.finished_stamp:
                         self.finished_stamp = ns
+            else:
+                if self.first_control_at is None:
+                    self.first_control_at = time.monotonic()
+                self._row(msg.header.stamp)['controller'] = status
 
     def _on_complete(self, msg) -> None:
         self.route_complete = self.route_complete or bool(msg.data)
@@ -414,22 +407,16 @@ class _Monitor:
         self._rclpy.try_shutdown(context=self.context)
 
 
-def _float(values: Mapping[str, str], key: str) -> float:
-    try:
-        return float(values[key])
-    except (KeyError, ValueError):
-        return math.nan
-
-
 def build_log(rows: Mapping[int, Mapping[str, Any]], final: Optional[int]) -> dict:
     """
-    Return the run log (columns LOG_COLUMNS) from the monitor's rows up to ``final``.
+    Return the run log (:class:`~ship_los_mpc.core.run_log.LogRow`) from the monitor's rows.
 
     Parameters
     ----------
     rows : mapping
         Per stamp (ns): ``odom`` (north, east, psi, u, v, r), ``delta`` (rad), and the
-        diagnostics key-values of ``guidance`` and ``controller``.
+        parsed statuses ``guidance`` (GuidanceStatus) and ``controller``
+        (ControllerStatus).
     final : int or None
         Stamp of the last step (route complete or time limit), which carries no
         command, as in the offline log; None: every stamp with odometry.
@@ -442,36 +429,24 @@ def build_log(rows: Mapping[int, Mapping[str, Any]], final: Optional[int]) -> di
         row = rows[ns]
         if 'odom' not in row:
             continue
-        north, east, psi, u, v, r = row['odom']
-        guidance = row.get('guidance', {})
-        controller = row.get('controller', {})
-        finished = guidance.get(GuidanceKey.FINISHED) == 'true'
-        segment = (int(guidance[GuidanceKey.SEGMENT]) if GuidanceKey.SEGMENT in guidance
-                   else -1)
-        record = [ns * 1e-9, north, east, psi, u, v, r, row.get('delta', math.nan)]
+        vessel = (*row['odom'], row.get('delta', math.nan))
+        guidance = row.get('guidance', NO_GUIDANCE)
+        finished = guidance.finished is True
+        segment = int(guidance.segment) if math.isfinite(guidance.segment) else -1
         if ns == final:
-            record += [math.nan, _float(guidance, GuidanceKey.E),
-                       _float(guidance, GuidanceKey.PSI_BAR),
-                       _float(guidance, GuidanceKey.PSI_BAR_REF), math.nan, segment, finished,
-                       math.nan, 0, 'stopped', 'none']
-        else:
-            predicted = controller.get(ControllerKey.PREDICTED) == 'true'
-            record += [_float(controller, ControllerKey.DELTA_COMMAND),
-                       _float(controller, ControllerKey.E),
-                       _float(controller, ControllerKey.PSI_BAR),
-                       _float(controller, ControllerKey.PSI_BAR_REF),
-                       _float(controller, ControllerKey.L_BAR), segment, finished,
-                       _float(controller, ControllerKey.SOLVE_TIME) if predicted else math.nan,
-                       int(controller.get(ControllerKey.ITERATIONS, 0)),
-                       controller.get(ControllerKey.STATUS, 'missing'),
-                       controller.get(ControllerKey.FALLBACK, 'none')]
-        records.append(record)
-    log = {name: np.array([rec[i] for rec in records]) for i, name in enumerate(LOG_COLUMNS)}
-    if records:
-        log['finished'] = log['finished'].astype(bool)
-        log['segment'] = log['segment'].astype(int)
-        log['iterations'] = log['iterations'].astype(int)
-    return log
+            records.append(LogRow.final(ns * 1e-9, vessel, guidance.e, guidance.psi_bar,
+                                        guidance.psi_bar_ref, segment, finished))
+            continue
+        controller = row.get('controller', NO_CONTROLLER)
+        records.append(LogRow(
+            ns * 1e-9, *vessel, delta_cmd=controller.delta_command, e=controller.e,
+            psi_bar=controller.psi_bar, psi_bar_ref=controller.psi_bar_ref,
+            l_bar=controller.l_bar, segment=segment, finished=finished,
+            solve_time=controller.solve_time if controller.predicted else math.nan,
+            iterations=controller.iterations,
+            status=controller.status if controller.status is not None else 'missing',
+            fallback=controller.fallback if controller.fallback is not None else 'none'))
+    return log_arrays(records)
 
 
 def _write_outputs(out_dir: Path, scenario: Scenario, log: dict, summary: dict) -> None:
@@ -670,7 +645,7 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
                 # Drain what is already queued for earlier steps.
                 for _ in range(20):
                     monitor.spin_once(0.0)
-                finished = row.get('guidance', {}).get(GuidanceKey.FINISHED) == 'true'
+                finished = row.get('guidance', NO_GUIDANCE).finished is True
                 t_final = final * 1e-9
                 if finished:
                     return EXIT_OK, f'route complete at t = {t_final:.3f} s'

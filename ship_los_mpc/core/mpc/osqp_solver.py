@@ -1,7 +1,9 @@
 """
 OSQP set-up for the MPC QP: settings, statuses and the compiled solver object.
 
-The only module that touches OSQP's compiled extension ``osqp.ext_builtin``.
+The only module that touches OSQP's compiled extension ``osqp.ext_builtin``, a private
+API of the osqp package; ``test/test_private_apis.py`` checks every call of it the
+controller makes against the installed osqp, so a version that changes one fails there.
 """
 
 from __future__ import annotations
@@ -11,6 +13,9 @@ import osqp
 import osqp.ext_builtin as _OSQP
 
 from ship_los_mpc.core.settings import ControllerConfig
+
+#: osqp versions this adapter was checked with (the pin of requirements.txt).
+CHECKED_OSQP_VERSIONS = ('1.1.3',)
 
 # OSQP statuses as reported in ControlResult.status.
 STATUS_NAMES = {
@@ -68,4 +73,5 @@ def osqp_setup(p_matrix, a_matrix, lower: np.ndarray, upper: np.ndarray, setting
                             m, n, options)
 
 
-__all__ = ['SOLVED', 'SOLVED_INACCURATE', 'STATUS_NAMES', 'osqp_settings', 'osqp_setup']
+__all__ = ['CHECKED_OSQP_VERSIONS', 'SOLVED', 'SOLVED_INACCURATE', 'STATUS_NAMES',
+           'osqp_settings', 'osqp_setup']

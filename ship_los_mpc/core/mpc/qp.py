@@ -130,7 +130,7 @@ class QpLayout:
         """
         ax[self.ad_pos] = -pm.a_d.ravel()
         ax[self.bd_pos] = -pm.b_d
-        if self.has_l:
+        if self.l_pos is not None:
             ax[self.l_pos[0]] = pm.a_d @ pm.x_ref_l - pm.h
             ax[self.l_pos[1:]] = -pm.h
 

@@ -48,8 +48,8 @@ class MarinerModel(VesselModel):
         m = number(data, 'mass', where) * scale
         iz = number(data, 'yaw_inertia', where) * scale
         xg = number(data, 'xG', where) * scale
-        accel = {}
-        rows = {}
+        accel: dict[str, float] = {}
+        rows: dict[tuple[int, int, int, int], list[float]] = {}
         for row, group in enumerate(('surge', 'sway', 'yaw')):
             block = data.get(group)
             if not isinstance(block, Mapping):
@@ -61,8 +61,8 @@ class MarinerModel(VesselModel):
                 else:
                     rows.setdefault(self._powers(key, where), [0.0, 0.0, 0.0])[row] += value
         # One column per monomial of (u', v', r', delta); one row per force.
-        self._powers_table = np.array(list(rows), dtype=float).reshape(-1, 4)
-        self._coefficients = np.array(list(rows.values())).reshape(-1, 3).T
+        self._powers_table: np.ndarray = np.asarray(list(rows), dtype=np.float64).reshape(-1, 4)
+        self._coefficients: np.ndarray = np.array(list(rows.values())).reshape(-1, 3).T
         for key in ('Xudot', 'Yvdot', 'Yrdot', 'Nvdot', 'Nrdot'):
             if key not in accel:
                 raise ValueError(f'{where}: missing {key!r}')
@@ -86,7 +86,8 @@ class MarinerModel(VesselModel):
             body = body[1:]
         if not body and key[1:] != '0' or any(ch not in cls._VARIABLES for ch in body):
             raise ValueError(f'{where}: cannot read coefficient name {key!r}')
-        return tuple(body.count(ch) for ch in cls._VARIABLES)
+        u, v, r, d = (body.count(ch) for ch in cls._VARIABLES)
+        return u, v, r, d
 
     def _prime_state(self, u: float, v: float, r: float):
         """
