@@ -1,14 +1,19 @@
 """Build the ship_los_mpc ament_python package."""
 
 from glob import glob
+from pathlib import Path
+from xml.etree import ElementTree
 
 from setuptools import find_packages, setup
 
 PACKAGE = 'ship_los_mpc'
+# The one source of the version is package.xml (colcon and rosdep read it too);
+# ship_los_mpc.__version__ is read back from the installed metadata.
+VERSION = ElementTree.parse(Path(__file__).resolve().parent / 'package.xml').findtext('version')
 
 setup(
     name=PACKAGE,
-    version='0.1.0',
+    version=VERSION,
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'bench.*']),
     package_data={PACKAGE: ['data/vessels/*.yaml']},
     data_files=[

@@ -24,9 +24,9 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2.metadata import parse_qos
 
 from ship_los_mpc.contract import GRAPH_TOPICS
-from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.core.config import build, ConfigError
 from ship_los_mpc.recording import msgdefs
-from ship_los_mpc.recording.config import build_recorder_config, RecorderConfig
+from ship_los_mpc.recording.config import RecorderConfig
 from ship_los_mpc.recording.msgdefs import DELIMITER, get_message_definition, \
     MessageDefinitionError
 from ship_los_mpc.recording.reader import read_recording, RecordingReadError
@@ -403,7 +403,7 @@ def test_a_file_without_header_is_not_a_recording(tmp_path):
 # --- configuration ---------------------------------------------------------------------------
 
 def test_recorder_config_defaults_cover_the_graph():
-    config = build_recorder_config({})
+    config = build(RecorderConfig, {})
     assert config == RecorderConfig()
     assert config.topics == GRAPH_TOPICS
     for topic in ('/clock', 'odom', 'joint_states', 'rudder/command', 'guidance/path',
@@ -416,16 +416,17 @@ def test_recorder_config_defaults_cover_the_graph():
 @pytest.mark.parametrize('values, name', [
     ({'topics': []}, 'topics'), ({'topics': ['odom', 'odom']}, 'topics'),
     ({'topics': ['bad name']}, 'topics'), ({'topics': 'odom'}, 'topics'),
+    ({'topics': ['odom', 3]}, 'topics'),
     ({'compression': 'gzip'}, 'compression'), ({'flush_interval': 0.0}, 'flush_interval'),
     ({'overwrite': 1}, 'overwrite'), ({'nonsense': 1}, 'nonsense'),
 ])
 def test_recorder_config_refuses_bad_values(values, name):
     with pytest.raises(ConfigError) as caught:
-        build_recorder_config(values)
+        build(RecorderConfig, values)
     assert caught.value.name == name
 
 
 def test_recorder_config_accepts_values():
-    config = build_recorder_config({'topics': ['/a', 'b/c'], 'flush_interval': 2,
+    config = build(RecorderConfig, {'topics': ['/a', 'b/c'], 'flush_interval': 2,
                                     'compression': 'lz4', 'overwrite': True})
     assert config.topics == ('/a', 'b/c') and config.flush_interval == 2.0

@@ -92,12 +92,20 @@ def spec_of(f) -> Spec:
     return f.metadata['spec']
 
 
+class StringArray(tuple):
+    """
+    The kind of an item whose value is an array of strings, annotated ``tuple[str, ...]``.
+
+    Other tuple items are arrays of numbers (kind ``tuple``).
+    """
+
+
 def _base_type(cls, f) -> type:
     hints = typing.get_type_hints(cls)
     hint = hints[f.name]
     origin = typing.get_origin(hint)
     if origin is tuple:
-        return tuple
+        return StringArray if typing.get_args(hint)[:1] == (str,) else tuple
     return hint
 
 
@@ -105,7 +113,8 @@ def item_type(cls, name: str) -> type:
     """
     Return the value type of item ``name`` of config class ``cls``.
 
-    One of ``float``, ``int``, ``bool``, ``str`` or ``tuple`` (array of float).
+    One of ``float``, ``int``, ``bool``, ``str``, ``tuple`` (array of float) or
+    :class:`StringArray` (array of str).
     """
     for f in fields(cls):
         if f.name == name:
@@ -159,6 +168,15 @@ def coerce(name: str, kind: type, value: Any) -> Any:
                 raise ConfigError(name, f'expected a list of numbers, got element {element!r}')
             out.append(_to_float(name, element))
         return tuple(out)
+    if kind is StringArray:
+        if isinstance(value, (str, bytes)) or not hasattr(value, '__iter__'):
+            raise ConfigError(name, f'expected a list of strings, got {value!r}')
+        strings = tuple(value)
+        for element in strings:
+            if not isinstance(element, str):
+                raise ConfigError(name, f'expected a list of strings, got element '
+                                  f'{element!r}')
+        return strings
     raise TypeError(f'unsupported config type {kind!r} for {name}')
 
 
@@ -167,13 +185,13 @@ def check(name: str, kind: type, value: Any, spec: Spec) -> None:
     values: tuple = ()
     if kind in (int, float):
         values = (value,)
-    elif kind is tuple:
+    elif kind in (tuple, StringArray):
         if spec.length is not None and len(value) != spec.length:
             raise ConfigError(name, f'expected {spec.length} values, got {len(value)}')
         if len(value) < spec.min_length:
             raise ConfigError(name, f'expected at least {spec.min_length} values, '
                               f'got {len(value)}')
-        values = value
+        values = value if kind is tuple else ()
     elif kind is str and spec.choices is not None and value not in spec.choices:
         raise ConfigError(name, f'{value!r} is not one of {", ".join(spec.choices)}')
     for v in values:
@@ -252,9 +270,9 @@ def as_dict(config) -> dict[str, Any]:
     out = {}
     for name, kind, _, _ in iter_items(type(config)):
         value = getattr(config, name)
-        out[name] = list(value) if kind is tuple else value
+        out[name] = list(value) if kind in (tuple, StringArray) else value
     return out
 
 
-__all__ = ['ConfigError', 'Spec', 'item', 'iter_items', 'item_type', 'coerce', 'check',
-           'build', 'updated', 'as_dict', 'replace']
+__all__ = ['ConfigError', 'Spec', 'StringArray', 'item', 'iter_items', 'item_type', 'coerce',
+           'check', 'build', 'updated', 'as_dict', 'replace']

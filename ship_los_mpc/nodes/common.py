@@ -13,7 +13,7 @@ import os
 import signal
 import sys
 import threading
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
@@ -63,7 +63,10 @@ def die_with_parent() -> None:
         os.kill(os.getpid(), signal.SIGTERM)
 
 
-def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None) -> int:
+def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
+             exit_codes: Optional[Mapping[type, int]] = None,
+             finish: Optional[Callable[[Node], str]] = None,
+             executor: Optional[Callable[[rclpy.Context], Any]] = None) -> int:
     """
     Create a node, spin it until shutdown and return the process exit code.
 
@@ -73,17 +76,32 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
         Returns the node; may raise ConfigError for a refused configuration.
     args : sequence of str, optional
         Command-line arguments (``--ros-args ...``); default ``sys.argv``.
+    exit_codes : mapping, optional
+        Further exceptions that stop the node, from the factory or a callback, and the
+        exit code of each (the recorder's write errors).
+    finish : callable, optional
+        Called with the node after spinning, before it is destroyed (also after one of
+        ``exit_codes``); returns a line for the log and may raise one of ``exit_codes``.
+    executor : callable, optional
+        Returns the executor for a context (default :func:`make_executor`).
 
     Returns
     -------
     int
         0 after a normal shutdown (SIGINT, SIGTERM), ``EXIT_CONFIG`` (2) if the
-        configuration was refused, including a parameter file rcl cannot open or parse.
+        configuration was refused, including a parameter file rcl cannot open or parse,
+        or the code ``exit_codes`` gives the exception that stopped the node.
 
     """
     ensure_environment()
     die_with_parent()
     name = getattr(factory, 'node_name', 'ship_los_mpc')
+    errors = dict(exit_codes or {})
+    stopping = tuple(errors)
+
+    def code_of(error: BaseException) -> int:
+        return next(value for kind, value in errors.items() if isinstance(error, kind))
+
     # SIGINT and SIGTERM only ask the spin loop to stop between two callbacks: rclpy's own
     # handlers shut the context down at once, so a callback running then fails in the
     # middle of its publishing and the executor logs that as a fatal error.
@@ -93,27 +111,41 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
         handlers = SignalHandlerOptions.NO
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda number, frame: stop_requests.append(number))
+    logger = rclpy.logging.get_logger(name)
     try:
         rclpy.init(args=args, signal_handler_options=handlers)
     except RCLError as error:
         # rcl reads --params-file here, before any node exists: a missing file or bad YAML.
-        rclpy.logging.get_logger(name).fatal(f'invalid arguments: {error}; the node stops')
+        logger.fatal(f'invalid arguments: {error}; the node stops')
         return EXIT_CONFIG
     node = None
     code = 0
+    summary = None
     try:
         node = factory()
-        spin(node, lambda: bool(stop_requests))
+        spin(node, lambda: bool(stop_requests), executor)
     except ConfigError as error:
-        rclpy.logging.get_logger(name).fatal(
-            f'invalid parameter {error.name}: {error.reason}; the node stops')
+        logger.fatal(f'invalid parameter {error.name}: {error.reason}; the node stops')
         code = EXIT_CONFIG
+    except stopping as error:
+        logger.fatal(f'{error}; the node stops')
+        code = code_of(error)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            if finish is not None:
+                try:
+                    summary = finish(node)
+                except stopping as error:
+                    summary = str(error)
+                    code = code_of(error)
             node.destroy_node()
         rclpy.try_shutdown()
+        # After the node is destroyed, so the line does not go to /rosout of a context
+        # that a signal may have shut down.
+        if summary is not None:
+            (logger.info if code == 0 else logger.error)(summary)
     return code
 
 
@@ -130,14 +162,16 @@ def make_executor(context: Optional[rclpy.Context] = None):
     return executor if executor is not None else SingleThreadedExecutor(context=context)
 
 
-def spin(node: Node, stop: Callable[[], bool] = lambda: False) -> None:
+def spin(node: Node, stop: Callable[[], bool] = lambda: False,
+         executor: Optional[Callable[[rclpy.Context], Any]] = None) -> None:
     """
     Spin ``node`` until its context shuts down or ``stop()`` is true.
 
-    ``stop`` is checked after every callback and at least every ``SPIN_WAIT`` s (see
-    :func:`make_executor` for the executor).
+    ``stop`` is checked after every callback and at least every ``SPIN_WAIT`` s;
+    ``executor`` makes the executor for the node's context (default
+    :func:`make_executor`).
     """
-    executor = make_executor(node.context)
+    executor = (executor or make_executor)(node.context)
     executor.add_node(node)
     try:
         while node.context.ok() and not stop():

@@ -22,8 +22,10 @@ value then (as rosbag2 logs it).
 
 The open chunk is written at least every ``flush_interval`` seconds of wall-clock time
 (a steady-clock timer, not sim time), so a recorder killed with SIGKILL leaves a file
-whose complete chunks are all readable. SIGINT and SIGTERM (rclpy's signal handlers shut
-the context down for both) finish the file with its summary and index. An existing output
+whose complete chunks are all readable. SIGINT and SIGTERM stop the spin loop between two
+callbacks (``common.run_node``) and finish the file with its summary and index. The node
+is one of the family: its parameters are declared and checked by ``NodeParameters`` from
+:class:`~ship_los_mpc.recording.config.RecorderConfig`. An existing output
 file is refused unless ``overwrite`` is true; a write error (disk full, permission) is
 logged and the process exits with status 1; a refused parameter exits with status 2.
 """
@@ -33,26 +35,19 @@ from __future__ import annotations
 import importlib
 from typing import Optional, Sequence
 
-from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-import rclpy.logging
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from ship_los_mpc.contract import CLOCK, EXIT_CONFIG, EXIT_WRITE_ERROR, MCAP_RECORDER
-from ship_los_mpc.core.config import ConfigError, iter_items
-from ship_los_mpc.nodes.common import die_with_parent, ensure_environment
-from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
-    to_parameter_value
+from ship_los_mpc.contract import CLOCK, EXIT_WRITE_ERROR, MCAP_RECORDER
+from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.nodes.common import run_node
+from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory, \
     DEFAULT_CAPACITY
-from ship_los_mpc.recording.config import build_recorder_config, RecorderConfig, \
-    STRING_ARRAY_ITEMS
+from ship_los_mpc.recording.config import RecorderConfig
 from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinition, \
     MessageDefinitionError
 from ship_los_mpc.recording.writer import McapBagWriter, QosProfile, RecordingError
@@ -134,7 +129,12 @@ class McapRecorder(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        self.config = self._declare_parameters()
+        try:
+            self._params = NodeParameters(self, (RecorderConfig,))
+        except ConfigError:
+            self.destroy_node()
+            raise
+        self.config = self._params.get(RecorderConfig)
         self._wanted = {}
         for name in self.config.topics:
             try:
@@ -181,30 +181,6 @@ class McapRecorder(Node):
         except BaseException:
             self.writer.abort()
             raise
-
-    def _declare_parameters(self) -> RecorderConfig:
-        values = {}
-        for name, kind, default, spec in iter_items(RecorderConfig):
-            try:
-                values[name] = self._declare_one(name, kind, default, spec)
-            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
-                # rclpy refuses an out-of-range or mistyped override: name it like the
-                # other nodes do (exit 2) instead of a traceback.
-                raise ConfigError(name, str(error)) from None
-        return build_recorder_config(values)
-
-    def _declare_one(self, name, kind, default, spec):
-        """Declare one recorder item and return its start-up value."""
-        if name in STRING_ARRAY_ITEMS:
-            descriptor = ParameterDescriptor(
-                name=name, description=f'{spec.description} [{spec.unit}]',
-                additional_constraints=f'at least {spec.min_length} topic name(s)',
-                read_only=spec.read_only)
-            parameter = self.declare_parameter(name, list(default), descriptor)
-        else:
-            parameter = self.declare_parameter(name, to_parameter_value(kind, default),
-                                               descriptor_for(name, kind, spec))
-        return from_parameter_value(parameter.value)
 
     # -- graph discovery ------------------------------------------------------------------
 
@@ -406,42 +382,9 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         refused output file, 2 for a refused parameter.
 
     """
-    ensure_environment()
-    die_with_parent()
-    # rclpy's default handlers turn SIGINT and SIGTERM into a context shutdown, which
-    # ends spin() and lets finish() write the summary.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    logger = rclpy.logging.get_logger(NODE_NAME)
-    node = None
-    code = 0
-    try:
-        node = McapRecorder()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ConfigError as error:
-        logger.fatal(f'invalid parameter {error.name}: {error.reason}; the recorder stops')
-        code = EXIT_CONFIG
-    except RecordingError as error:
-        logger.fatal(f'{error}; the recorder stops')
-        code = EXIT_WRITE_ERROR
-    finally:
-        summary = None
-        if node is not None:
-            try:
-                summary = node.finish()
-            except RecordingError as error:
-                summary = f'{error}; the recording is incomplete'
-                code = EXIT_WRITE_ERROR
-            # Destroyed first, so these last lines do not go to /rosout of a context that
-            # the signal has already shut down.
-            node.destroy_node()
-        rclpy.try_shutdown()
-        if summary is not None:
-            (logger.info if code == 0 else logger.error)(summary)
-    return code
+    return run_node(McapRecorder, args, exit_codes={RecordingError: EXIT_WRITE_ERROR},
+                    finish=McapRecorder.finish,
+                    executor=lambda context: SingleThreadedExecutor(context=context))
 
 
 if __name__ == '__main__':

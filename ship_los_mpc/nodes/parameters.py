@@ -34,13 +34,16 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ship_los_mpc.core.config import build, check, coerce, ConfigError, iter_items, Spec, \
-    updated
+    StringArray, updated
 from ship_los_mpc.core.settings import SharedConfig
 from ship_los_mpc.nodes.rclpy_private import parameter_overrides
 
 #: Words used in messages for each item kind.
 KIND_WORDS = {float: 'a number', int: 'an integer', bool: 'true or false', str: 'a string',
-              tuple: 'a list of numbers'}
+              tuple: 'a list of numbers', StringArray: 'a list of strings'}
+#: rclpy type of an empty array item (rclpy cannot infer it from the value).
+EMPTY_ARRAY_TYPES = {tuple: Parameter.Type.DOUBLE_ARRAY,
+                     StringArray: Parameter.Type.STRING_ARRAY}
 
 #: Prefixes of parameters rclpy declares on request (QoS overrides of publishers).
 ROS_PARAMETER_PREFIXES = ('qos_overrides.',)
@@ -61,7 +64,7 @@ def constraint_text(kind: type, spec: Spec) -> str:
     Parameters
     ----------
     kind : type
-        Item type: float, int, bool, str or tuple (array of float).
+        Item type: float, int, bool, str, tuple (array of float) or StringArray.
     spec : Spec
         The item's specification.
 
@@ -75,7 +78,7 @@ def constraint_text(kind: type, spec: Spec) -> str:
     parts = []
     if kind is str and spec.choices is not None:
         parts.append('one of: ' + ', '.join(spec.choices))
-    if kind is tuple:
+    if kind in (tuple, StringArray):
         if spec.length is not None:
             parts.append(f'{spec.length} values')
         elif spec.min_length:
@@ -105,7 +108,7 @@ def descriptor_for(name: str, kind: type, spec: Spec) -> ParameterDescriptor:
     name : str
         Parameter name.
     kind : type
-        Item type: float, int, bool, str or tuple (array of float).
+        Item type: float, int, bool, str, tuple (array of float) or StringArray.
     spec : Spec
         The item's specification.
 
@@ -135,6 +138,8 @@ def to_parameter_value(kind: type, value: Any) -> Any:
     """Return a configuration value in the form rclpy declares (arrays as lists)."""
     if kind is tuple:
         return [float(v) for v in value]
+    if kind is StringArray:
+        return [str(v) for v in value]
     return value
 
 
@@ -213,10 +218,10 @@ class NodeParameters:
                               f'({spec.unit})')
         value = coerce(name, kind, raw)
         check(name, kind, value, spec)
-        if kind is tuple and not value:
-            self._node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY,
-                                         descriptor_for(name, kind, spec))
-            self._node.set_parameters([Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])])
+        if kind in EMPTY_ARRAY_TYPES and not value:
+            array_type = EMPTY_ARRAY_TYPES[kind]
+            self._node.declare_parameter(name, array_type, descriptor_for(name, kind, spec))
+            self._node.set_parameters([Parameter(name, array_type, [])])
         else:
             self._node.declare_parameter(name, to_parameter_value(kind, value),
                                          descriptor_for(name, kind, spec),

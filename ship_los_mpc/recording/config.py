@@ -1,24 +1,21 @@
 """
 Parameters of the MCAP recorder (node ``mcap_recorder``).
 
-Defined with :func:`ship_los_mpc.core.config.item` like every other group. ``topics`` is
-an array of strings, a kind the core framework (arrays of numbers only) does not coerce
-or check, so :func:`build_recorder_config` validates it here and every other item with
-the core's ``coerce``/``check``.
+Defined with :func:`ship_los_mpc.core.config.item` like every other group and built with
+its ``build``; ``topics`` is an array of strings (``tuple[str, ...]``), whose names
+:meth:`RecorderConfig.validate` checks.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import re
-from typing import Any, Mapping
+from typing import Any
 
 from ship_los_mpc.contract import GRAPH_TOPICS
-from ship_los_mpc.core.config import check, coerce, ConfigError, item, iter_items
+from ship_los_mpc.core.config import ConfigError, item
 
 COMPRESSION_CHOICES = ('zstd', 'lz4', 'none')
-#: Items whose value is an array of strings (validated by :func:`check_topics`).
-STRING_ARRAY_ITEMS = ('topics',)
 _TOPIC_NAME = re.compile(r'^[~/]?[A-Za-z_{][A-Za-z0-9_/{}~]*$')
 
 
@@ -28,9 +25,9 @@ class RecorderConfig:
 
     output: str = item('recording.mcap', '1', 'MCAP file to write (parent directories are '
                        'created)', read_only=True)
-    topics: tuple = item(GRAPH_TOPICS, '1', 'Topics to record; relative names resolve in '
-                         "the recorder's namespace; subscribed when they appear in the "
-                         'graph', read_only=True, min_length=1)
+    topics: tuple[str, ...] = item(
+        GRAPH_TOPICS, '1', "Topics to record; relative names resolve in the recorder's "
+        'namespace; subscribed when they appear in the graph', read_only=True, min_length=1)
     overwrite: bool = item(False, '1', 'Replace an existing output file instead of '
                            'refusing to start', read_only=True)
     flush_interval: float = item(1.0, 's', 'Longest wall-clock time a received message '
@@ -75,30 +72,4 @@ def check_topics(name: str, value: Any) -> tuple[str, ...]:
     return topics
 
 
-def build_recorder_config(values: Mapping[str, Any], prefix: str = '') -> RecorderConfig:
-    """
-    Build a validated :class:`RecorderConfig` from ``{item: value}``.
-
-    Missing items take their defaults; unknown names raise ConfigError.
-    """
-    known = {name: (kind, spec) for name, kind, _, spec in iter_items(RecorderConfig)}
-    for key in values:
-        if key not in known:
-            raise ConfigError(prefix + key, 'unknown parameter')
-    kwargs = {}
-    for name, (kind, spec) in known.items():
-        if name not in values:
-            continue
-        if name in STRING_ARRAY_ITEMS:
-            kwargs[name] = check_topics(prefix + name, values[name])
-            continue
-        value = coerce(prefix + name, kind, values[name])
-        check(prefix + name, kind, value, spec)
-        kwargs[name] = value
-    config = RecorderConfig(**kwargs)
-    config.validate()
-    return config
-
-
-__all__ = ['COMPRESSION_CHOICES', 'RecorderConfig', 'STRING_ARRAY_ITEMS',
-           'build_recorder_config', 'check_topics']
+__all__ = ['COMPRESSION_CHOICES', 'RecorderConfig', 'check_topics']

@@ -1,0 +1,121 @@
+"""The graph contract, the shared controller input and the one log row."""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ship_los_mpc import contract
+from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.core.guidance import build_route
+from ship_los_mpc.core.reference import control_input
+from ship_los_mpc.core.run_log import log_arrays, LOG_COLUMNS, log_from_columns, LogRow
+from ship_los_mpc.core.settings import GuidanceConfig
+from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, statuses
+
+REPO_DOCS = Path(__file__).resolve().parent.parent / 'docs'
+
+
+@dataclass
+class Stamp:
+    sec: int
+    nanosec: int
+
+
+def test_stamps_convert_both_ways_without_a_message_class():
+    ns = 1_234_567_890_123
+    assert contract.nanoseconds_to_sec_nanosec(ns) == (1234, 567_890_123)
+    assert contract.stamp_to_nanoseconds(Stamp(1234, 567_890_123)) == ns
+    assert contract.seconds_to_nanoseconds(0.1 + 0.2) == 300_000_000
+
+
+def test_every_graph_topic_and_status_is_in_the_topic_document():
+    text = (REPO_DOCS / 'topics.md').read_text()
+    for topic in contract.GRAPH_TOPICS:
+        assert f'`{topic}`' in text, topic
+    for status in (contract.GUIDANCE_STATUS, contract.CONTROLLER_STATUS):
+        assert f'`{status}`' in text
+    for key in (contract.ControllerKey.SOLVE_TIME, contract.ControllerKey.DELTA_COMMAND,
+                contract.GuidanceKey.DISTANCE_TO_WAYPOINT):
+        assert key in text
+    assert contract.relative(contract.absolute(contract.ODOM)) == contract.ODOM
+
+
+def test_control_input_is_the_path_frame_error_of_the_odometry():
+    # Segment from (10, 0) heading east (psi_path = pi/2); the ship 2 m north of it,
+    # 3 m along, heading east too, LOS heading 10 deg to starboard of the path.
+    inp, along = control_input((12.0, 3.0, math.pi / 2, 1.0, 0.1, 0.01),
+                               (10.0, 0.0, math.pi / 2), math.pi / 2 + 0.1745, 0.05)
+    assert along == pytest.approx(3.0)
+    # North of an eastbound path is to port: e negative.
+    assert inp.e == pytest.approx(-2.0)
+    assert inp.psi_bar == pytest.approx(0.0)
+    assert inp.psi_los_bar == pytest.approx(0.1745)
+    assert (inp.u, inp.v, inp.r, inp.delta_applied, inp.crab_angle) == (1.0, 0.1, 0.01,
+                                                                        0.05, 0.0)
+
+
+def test_build_route_names_the_item_to_change():
+    good = GuidanceConfig(route_north=(0.0, 50.0), route_east=(0.0, 0.0),
+                          acceptance_radius=3.2)
+    assert build_route(good).segment_count == 1
+    with pytest.raises(ConfigError) as caught:
+        build_route(GuidanceConfig(route_north=(0.0, 0.0), route_east=(0.0, 0.0)),
+                    prefix='los_guidance.')
+    assert caught.value.name == 'los_guidance.route_north'
+    with pytest.raises(ConfigError) as caught:
+        build_route(GuidanceConfig(route_north=(0.0, 5.0), route_east=(0.0, 0.0),
+                                   acceptance_radius=6.0))
+    assert caught.value.name == 'acceptance_radius'
+
+
+def test_log_rows_become_typed_columns():
+    step = LogRow(0.0, 1.0, 2.0, 0.1, 0.5, 0.0, 0.0, 0.0, delta_cmd=0.2, e=2.0, psi_bar=0.1,
+                  psi_bar_ref=-0.3, l_bar=0.0, segment=0, finished=False, solve_time=1e-4,
+                  iterations=12, status='solved', fallback='none')
+    final = LogRow.final(0.5, (1.5, 2.0, 0.1, 0.5, 0.0, 0.0, 0.1), 1.9, 0.1, -0.3, 0, True)
+    log = log_arrays([step, final])
+    assert tuple(log) == LOG_COLUMNS
+    assert log['segment'].dtype.kind == 'i' and log['iterations'].dtype.kind == 'i'
+    assert log['finished'].tolist() == [False, True]
+    assert log['status'].tolist() == ['solved', 'stopped']
+    assert math.isnan(log['delta_cmd'][1]) and math.isnan(log['solve_time'][1])
+    empty = log_arrays([])
+    assert all(column.size == 0 for column in empty.values())
+    assert log_from_columns(log)['t'].tolist() == [0.0, 0.5]
+    with pytest.raises(ValueError):
+        log_from_columns({name: log[name] for name in LOG_COLUMNS[:-1]})
+
+
+def test_statuses_are_parsed_once_for_monitor_and_reader():
+    @dataclass
+    class Pair:
+        key: str
+        value: str
+
+    @dataclass
+    class Status:
+        name: str
+        values: list
+
+    @dataclass
+    class Array:
+        status: list
+
+    key = contract.ControllerKey
+    message = Array([
+        Status(contract.GUIDANCE_STATUS, [Pair('segment', '2'), Pair('finished', 'true'),
+                                          Pair('e', repr(0.1 + 0.2))]),
+        Status(contract.CONTROLLER_STATUS, [Pair(key.SOLVE_TIME, '0.00012'),
+                                            Pair(key.ITERATIONS, '7'),
+                                            Pair(key.DELTA_COMMAND, repr(-0.3)),
+                                            Pair(key.PREDICTED, 'true')]),
+        Status('other node: x', [Pair('a', 'b')])])
+    guidance, controller = list(statuses(message))
+    assert isinstance(guidance, GuidanceStatus) and isinstance(controller, ControllerStatus)
+    assert (guidance.segment, guidance.finished, guidance.e) == (2.0, True, 0.1 + 0.2)
+    assert np.isnan(guidance.psi_bar)
+    assert (controller.iterations, controller.solve_time, controller.delta_command) == (
+        7, 0.00012, -0.3)
+    assert controller.predicted and controller.has_command and controller.status is None
