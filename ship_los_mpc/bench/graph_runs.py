@@ -42,6 +42,7 @@ import numpy as np
 
 from ship_los_mpc.bench.common import config_file, ms, Stats, table
 from ship_los_mpc.bench.offline import timed_offline, with_time_limit
+from ship_los_mpc.contract import nanoseconds_to_sec_nanosec
 from ship_los_mpc.core.scenario import load_scenario, LOG_COLUMNS, read_log_csv
 
 #: Executables of the graph, as run_graph names them.
@@ -553,8 +554,8 @@ def _recorder_throughput(folder: Path, rate: float, count: int) -> tuple[int, in
             delay = target - time.perf_counter()
             if delay > 0.0:
                 time.sleep(delay)
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(i * 10_000_000,
-                                                                    1_000_000_000)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = nanoseconds_to_sec_nanosec(
+                i * 10_000_000)
             msg.pose.pose.position.x = float(i)
             publisher.publish(msg)
             sent += 1

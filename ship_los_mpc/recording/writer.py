@@ -33,6 +33,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from mcap.exceptions import McapError
 from mcap.writer import CompressionType, LIBRARY_IDENTIFIER, Writer
 
+from ship_los_mpc.contract import nanoseconds_to_sec_nanosec
 from ship_los_mpc.recording.msgdefs import (get_message_definition, MessageDefinition,
                                             normalise_type_name)
 
@@ -134,7 +135,8 @@ class QosProfile:
 
 def _rmw_time(ns: int) -> dict[str, int]:
     ns = max(0, min(int(ns), DURATION_INFINITE_NS))
-    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+    sec, nsec = nanoseconds_to_sec_nanosec(ns)
+    return {'sec': sec, 'nsec': nsec}
 
 
 # --- YAML in yaml-cpp's block style (what rosbag2's YAML::Dump produces) -------------------
