@@ -12,7 +12,7 @@ OUT ?= runs/demo
 # the ROS wheels on PyPI exist for 3.11 only).
 CORE_TESTS := test/test_config.py test/test_core_purity.py test/test_guidance.py \
 	test/test_vessel.py test/test_mpc.py test/test_pid.py test/test_scenario.py \
-	test/test_frames.py test/test_properties.py
+	test/test_frames.py test/test_properties.py test/test_metrics.py
 # The first Python 3.12 that runs (a pyenv shim may exist and refuse to).
 PYTHON312 ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12*/bin/python3.12; do \
 	"$$p" -c 'import sys' >/dev/null 2>&1 && { echo "$$p"; break; }; done)
