@@ -51,6 +51,7 @@ setup(
             'los_guidance = ship_los_mpc.nodes.los_guidance:main',
             'mpc_controller = ship_los_mpc.nodes.mpc_controller:main',
             'mcap_recorder = ship_los_mpc.nodes.mcap_recorder:main',
+            'state_estimator = ship_los_mpc.nodes.state_estimator:main',
             'ship-los-mpc = ship_los_mpc.tools.cli:main',
         ],
     },

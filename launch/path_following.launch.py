@@ -21,6 +21,11 @@ read the same parameter file, whose ``/**`` section holds the vessel items they 
 
     ros2 launch ship_los_mpc path_following.launch.py params_file:=/path/to/scenario.yaml
     ros2 launch ship_los_mpc path_following.launch.py record:=true recording:=/tmp/run.mcap
+    ros2 launch ship_los_mpc path_following.launch.py estimator:=true
+
+``estimator:=true`` also starts ``state_estimator`` and remaps ``odom`` of guidance and
+controller to ``odom/filtered`` (what ``ship-los-mpc run`` does when the file sets
+``state_estimator.enabled: true``).
 
 Unlike ``ship-los-mpc run`` the launch does not stop at route completion; Ctrl-C stops
 every node. A refused parameter stops its node with exit code 2 and shuts the launch down.
@@ -31,7 +36,7 @@ from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandle
 from launch.conditions import IfCondition, UnlessCondition
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
@@ -44,6 +49,9 @@ def generate_launch_description():
     realtime = LaunchConfiguration('realtime')
     record = LaunchConfiguration('record')
     recording = LaunchConfiguration('recording')
+    estimator = LaunchConfiguration('estimator')
+    odom = PythonExpression(["'odom/filtered' if '", estimator, "'.lower() == 'true' else "
+                             "'odom'"])
     arguments = [
         DeclareLaunchArgument(
             'params_file', description='ROS 2 parameter file of the scenario',
@@ -56,6 +64,9 @@ def generate_launch_description():
                               description='Also start mcap_recorder'),
         DeclareLaunchArgument('recording', default_value='recording.mcap',
                               description='MCAP file the recorder writes'),
+        DeclareLaunchArgument('estimator', default_value='false',
+                              description='Start state_estimator; guidance and controller '
+                              'read odom/filtered'),
     ]
     sim_time = {'use_sim_time': True}
     simulator_lockstep = Node(package=PACKAGE, executable='vessel_simulator',
@@ -69,9 +80,14 @@ def generate_launch_description():
                               ros_arguments=['-p', 'vessel_simulator:mode:=realtime'],
                               condition=IfCondition(realtime))
     guidance = Node(package=PACKAGE, executable='los_guidance', name='los_guidance',
-                    output='screen', parameters=[params_file, sim_time])
+                    output='screen', parameters=[params_file, sim_time],
+                    remappings=[('odom', odom)])
     controller = Node(package=PACKAGE, executable='mpc_controller', name='mpc_controller',
-                      output='screen', parameters=[params_file, sim_time])
+                      output='screen', parameters=[params_file, sim_time],
+                      remappings=[('odom', odom)])
+    state_estimator = Node(package=PACKAGE, executable='state_estimator',
+                           name='state_estimator', output='screen',
+                           parameters=[params_file, sim_time], condition=IfCondition(estimator))
     recorder = Node(package=PACKAGE, executable='mcap_recorder', name='mcap_recorder',
                     output='screen',
                     parameters=[params_file, sim_time, {'output': recording}],
@@ -84,5 +100,6 @@ def generate_launch_description():
         for action, name in ((simulator_lockstep, 'vessel_simulator'),
                              (simulator_realtime, 'vessel_simulator'),
                              (guidance, 'los_guidance'), (controller, 'mpc_controller'))]
-    return LaunchDescription(arguments + [recorder, guidance, controller, simulator_lockstep,
-                                          simulator_realtime] + shutdown_on_exit)
+    return LaunchDescription(arguments + [recorder, state_estimator, guidance, controller,
+                                          simulator_lockstep, simulator_realtime]
+                             + shutdown_on_exit)

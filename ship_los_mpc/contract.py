@@ -39,6 +39,8 @@ VESSEL_SIMULATOR = 'vessel_simulator'
 LOS_GUIDANCE = 'los_guidance'
 MPC_CONTROLLER = 'mpc_controller'
 MCAP_RECORDER = 'mcap_recorder'
+#: Optional odometry Kalman filter (started when ``state_estimator.enabled``).
+STATE_ESTIMATOR = 'state_estimator'
 #: The nodes of a path-following graph, in start order; the simulator starts last.
 CORE_NODES = (LOS_GUIDANCE, MPC_CONTROLLER, VESSEL_SIMULATOR)
 
@@ -46,6 +48,8 @@ CORE_NODES = (LOS_GUIDANCE, MPC_CONTROLLER, VESSEL_SIMULATOR)
 
 CLOCK = '/clock'
 ODOM = 'odom'
+#: Filtered odometry of state_estimator; guidance and controller read it when it runs.
+ODOM_FILTERED = 'odom/filtered'
 JOINT_STATES = 'joint_states'
 VESSEL_POSE = 'vessel/pose'
 VESSEL_TRACK = 'vessel/track'
@@ -60,12 +64,16 @@ ROUTE_COMPLETE = 'guidance/route_complete'
 GUIDANCE_MARKERS = 'guidance/markers'
 PREDICTED_PATH = 'mpc/predicted_path'
 LOS_PARAMETER = 'mpc/los_parameter'
+#: Offset-free MPC: disturbance estimate, geometry_msgs/AccelStamped in base_link (FLU).
+DISTURBANCE_ESTIMATE = 'mpc/disturbance_estimate'
 DIAGNOSTICS = 'diagnostics'
 #: Every topic of the node graph (docs/topics.md).
 GRAPH_TOPICS = (
-    CLOCK, ODOM, JOINT_STATES, VESSEL_POSE, VESSEL_TRACK, VESSEL_HULL, RUDDER_COMMAND,
+    CLOCK, ODOM, ODOM_FILTERED, JOINT_STATES, VESSEL_POSE, VESSEL_TRACK, VESSEL_HULL,
+    RUDDER_COMMAND,
     GUIDANCE_PATH, GUIDANCE_WAYPOINTS, CROSS_TRACK_ERROR, ACTIVE_SEGMENT, LOS_POINT,
-    ROUTE_COMPLETE, GUIDANCE_MARKERS, PREDICTED_PATH, LOS_PARAMETER, DIAGNOSTICS,
+    ROUTE_COMPLETE, GUIDANCE_MARKERS, PREDICTED_PATH, LOS_PARAMETER, DISTURBANCE_ESTIMATE,
+    DIAGNOSTICS,
 )
 
 
@@ -106,6 +114,10 @@ class GuidanceKey:
     DISTANCE_TO_WAYPOINT = 'distance_to_waypoint'
     LOOKAHEAD = 'lookahead'
     LOS_LAW = 'los_law'
+    #: ILOS integral state q = sigma e_int, m (0 for the other laws).
+    ILOS_INTEGRAL = 'ilos_integral'
+    #: ALOS crab-angle estimate beta_hat, rad (0 for the other laws).
+    ALOS_CRAB_ESTIMATE = 'alos_crab_estimate'
 
 
 class ControllerKey:
@@ -129,6 +141,9 @@ class ControllerKey:
     CONTROL_PERIOD = 'control_period'
     INPUT_AGE = 'input_age'
     ROUTE_COMPLETE = 'route_complete'
+    #: Offset-free disturbance estimate: sway (m/s^2) and yaw (rad/s^2), body FRD.
+    DISTURBANCE_SWAY = 'disturbance_sway'
+    DISTURBANCE_YAW = 'disturbance_yaw'
 
 
 def diagnostic_bool(value: bool) -> str:

@@ -119,6 +119,27 @@ def test_time_limit_ends_a_pid_run_like_simulate(marker, tmp_path):
     assert set(logged['status'][:-1]) == {'pid'}
 
 
+def test_graph_equals_offline_in_a_rough_sea_with_a_wrong_model(marker, tmp_path):
+    # Current turning slowly, waves, noise, a mismatched prediction model, ILOS guidance,
+    # the offset-free MPC and the state estimator between odom and guidance/controller:
+    # every new state (ILOS integral, disturbance observer, Kalman filter, wave
+    # realisation, noise) must repeat exactly in the graph.
+    params = variant(tmp_path, 'paper_fixed_los.yaml', vessel_simulator={
+        'time_limit': 20.0, 'current_speed': 0.05, 'current_direction': 1.5708,
+        'current_direction_variation': 0.2, 'current_period': 60.0, 'wave_height': 0.04,
+        'wave_peak_period': 1.2, 'wave_seed': 3, 'noise_position_std': 0.01,
+        'noise_heading_std': 0.005, 'noise_velocity_std': 0.005, 'noise_yaw_rate_std': 0.005,
+        'noise_seed': 11}, los_guidance={'los_law': 'ilos'}, mpc_controller={
+        'offset_free': True, 'prediction_rudder_scale': 1.2,
+        'prediction_added_mass_scale': 0.8}, state_estimator={'enabled': True})
+    out = tmp_path / 'run'
+    assert run_graph(str(params), str(out), log=lambda _: None) == contract.EXIT_INCOMPLETE
+    offline = run_offline(load_scenario(params))
+    assert_same_run(read_log_csv(out / 'trajectory.csv'), offline.log)
+    assert np.ptp(offline.log['delta_cmd'][:-1]) > 0.1
+    assert (out / 'logs' / 'state_estimator.log').is_file()
+
+
 def test_realtime_graph_follows_the_wall_clock(marker, tmp_path):
     # The file's own section of the simulator says lockstep: --realtime must still win.
     params = variant(tmp_path, 'paper_fixed_los.yaml',
@@ -258,7 +279,8 @@ def test_launch_file_starts_the_same_graph(monkeypatch):
         'launch.actions': ['DeclareLaunchArgument', 'EmitEvent', 'RegisterEventHandler'],
         'launch.conditions': ['IfCondition', 'UnlessCondition'],
         'launch.event_handlers': ['OnProcessExit'], 'launch.events': ['Shutdown'],
-        'launch.substitutions': ['LaunchConfiguration', 'PathJoinSubstitution'],
+        'launch.substitutions': ['LaunchConfiguration', 'PathJoinSubstitution',
+                                 'PythonExpression'],
         'launch_ros': [], 'launch_ros.actions': ['Node'],
         'launch_ros.substitutions': ['FindPackageShare']}
     for module_name, classes in names.items():
@@ -276,7 +298,7 @@ def test_launch_file_starts_the_same_graph(monkeypatch):
     nodes = [e for e in entities if type(e).__name__ == 'Node']
     executables = sorted({n.kwargs['executable'] for n in nodes})
     assert executables == ['los_guidance', 'mcap_recorder', 'mpc_controller',
-                           'vessel_simulator']
+                           'state_estimator', 'vessel_simulator']
     for node in nodes:
         assert node.kwargs['package'] == 'ship_los_mpc'
         assert node.kwargs['name'] == node.kwargs['executable']

@@ -27,6 +27,25 @@ headings are clockwise from north in rad. For the active segment from waypoint
   heading the controller should hold: ``psi_bar_LOS`` itself (law ``'paper'``) or
   ``psi_bar_LOS - atan2(v, u)`` (law ``'crab'``, eq. 5, which cancels the sideslip).
 
+Two laws remove the steady cross-track offset a constant current leaves (plain LOS steers
+the heading, not the course). Both keep eq. 3's form, so with zero gain they are ``'paper'``:
+
+* ``'ilos'``, integral LOS (Borhaug, Pavlov and Pettersen 2008; MSS ``ILOSpsi``):
+  ``psi_bar_ref = -(e + q) / sqrt((e + q)^2 + Delta^2)`` with the integral state
+  ``q = sigma e_int`` in m, ``q_dot = sigma Delta e / ((e + q)^2 + Delta^2)`` (the
+  denominator slows the integration at large errors, Borhaug's built-in anti-windup) and
+  ``|q|`` clamped to ``ilos_integral_limit``; sigma (``ilos_gain``) in m/s.
+* ``'alos'``, adaptive LOS (Fossen 2023, IEEE TCST 31(6); MSS ``ALOSpsi``):
+  ``psi_bar_ref = psi_bar_LOS - beta_hat`` with the crab-angle estimate
+  ``beta_hat_dot = gamma Delta e / sqrt(Delta^2 + e^2)``, projected onto
+  ``|beta_hat| <= alos_crab_limit`` (anti-windup); gamma (``alos_gain``) in rad/(m s).
+
+The states are integrated with forward Euler over the time between two updates (the
+``time`` argument of :meth:`LosGuidance.update`), from the error of the previous update, so
+a step costs the same whatever the route length. They carry over waypoint switches (the
+current does not change with the segment) and are zeroed by :meth:`LosGuidance.reset` and
+by a change of law.
+
 The active segment switches to the next one when the ship is inside the circle of
 acceptance ``R_k`` around the segment's end waypoint (the paper's criterion) or when
 its along-track distance has passed the end of the segment. The second criterion
@@ -46,7 +65,7 @@ from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.reference import path_errors
 from ship_los_mpc.core.settings import GuidanceConfig
 
-LOS_LAWS = ('paper', 'crab')
+LOS_LAWS = ('paper', 'crab', 'ilos', 'alos')
 
 
 class RouteError(ValueError):
@@ -260,9 +279,11 @@ class GuidanceOutput:
     psi_bar : float
         Relative heading wrap(psi - psi_path), rad, in [-pi, pi).
     psi_los_bar : float
-        LOS angle of eq. 3, -e / sqrt(e^2 + Delta^2), rad, in (-1, 1).
+        LOS angle of eq. 3, -e / sqrt(e^2 + Delta^2), rad, in (-1, 1); for law ``'ilos'``
+        with e + q in place of e.
     crab_angle : float
-        Sideslip atan2(v, u), rad, for law ``'crab'``; 0.0 for law ``'paper'``.
+        Sideslip atan2(v, u), rad, for law ``'crab'``; the crab-angle estimate beta_hat
+        for law ``'alos'``; 0.0 otherwise.
     psi_bar_ref : float
         Relative heading the controller should hold, wrap(psi_los_bar - crab_angle),
         rad (eq. 5 for law ``'crab'``).
@@ -282,6 +303,8 @@ class GuidanceOutput:
         True once the ship has reached the last waypoint (stays True until reset).
     switched : bool
         True if this update switched to a later segment.
+    integral : float
+        ILOS integral state q = sigma e_int, m (0.0 for the other laws).
 
     """
 
@@ -298,6 +321,7 @@ class GuidanceOutput:
     distance_to_waypoint: float
     finished: bool
     switched: bool
+    integral: float = 0.0
 
 
 def _check_lookahead(lookahead) -> float:
@@ -314,6 +338,16 @@ def _check_law(law) -> str:
     if law not in LOS_LAWS:
         raise ValueError(f'LOS law must be one of {LOS_LAWS}, got {law!r}')
     return law
+
+
+def _check_gain(name: str, value) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a number, got {value!r}') from None
+    if not math.isfinite(number) or number < 0.0:
+        raise ValueError(f'{name} must be finite and >= 0, got {number}')
+    return number
 
 
 def _check_route(route) -> Route:
@@ -334,16 +368,75 @@ class LosGuidance:
         Lookahead distance Delta, m; finite and > 0.
     law : str
         ``'paper'``: hold psi_bar = psi_bar_LOS (eq. 3); ``'crab'``: hold
-        psi_bar + atan2(v, u) = psi_bar_LOS (eq. 5).
+        psi_bar + atan2(v, u) = psi_bar_LOS (eq. 5); ``'ilos'``, ``'alos'``: see the
+        module docstring.
+    ilos_gain : float
+        ILOS gain sigma, m/s (>= 0).
+    ilos_integral_limit : float
+        Bound of the ILOS integral state |q|, m (>= 0).
+    alos_gain : float
+        ALOS adaptation gain gamma, rad/(m s) (>= 0).
+    alos_crab_limit : float
+        Bound of the ALOS crab-angle estimate |beta_hat|, rad (>= 0).
 
     """
 
-    def __init__(self, route: Route, lookahead: float, law: str = 'paper') -> None:
+    def __init__(self, route: Route, lookahead: float, law: str = 'paper', *,
+                 ilos_gain: float = 0.0, ilos_integral_limit: float = 0.0,
+                 alos_gain: float = 0.0, alos_crab_limit: float = 0.0) -> None:
         self._route = _check_route(route)
         self._lookahead = _check_lookahead(lookahead)
         self._law = _check_law(law)
         self._segment = 0
         self._finished = False
+        self.set_gains(ilos_gain=ilos_gain, ilos_integral_limit=ilos_integral_limit,
+                       alos_gain=alos_gain, alos_crab_limit=alos_crab_limit)
+        self._reset_states()
+
+    def _reset_states(self) -> None:
+        self._integral = 0.0
+        self._crab_estimate = 0.0
+        self._rate = 0.0
+        self._last_time: float | None = None
+
+    @property
+    def integral(self) -> float:
+        """Return the ILOS integral state q = sigma e_int, m."""
+        return self._integral
+
+    @property
+    def crab_estimate(self) -> float:
+        """Return the ALOS crab-angle estimate beta_hat, rad."""
+        return self._crab_estimate
+
+    def set_gains(self, *, ilos_gain: float, ilos_integral_limit: float, alos_gain: float,
+                  alos_crab_limit: float) -> None:
+        """
+        Change the ILOS and ALOS gains and bounds from the next update on.
+
+        Parameters
+        ----------
+        ilos_gain : float
+            sigma, m/s.
+        ilos_integral_limit : float
+            Bound of |q|, m.
+        alos_gain : float
+            gamma, rad/(m s).
+        alos_crab_limit : float
+            Bound of |beta_hat|, rad.
+
+        """
+        values = {'ilos_gain': ilos_gain, 'ilos_integral_limit': ilos_integral_limit,
+                  'alos_gain': alos_gain, 'alos_crab_limit': alos_crab_limit}
+        checked = {name: _check_gain(name, value) for name, value in values.items()}
+        self._ilos_gain = checked['ilos_gain']
+        self._ilos_limit = checked['ilos_integral_limit']
+        self._alos_gain = checked['alos_gain']
+        self._alos_limit = checked['alos_crab_limit']
+        self._integral = min(max(getattr(self, '_integral', 0.0), -self._ilos_limit),
+                             self._ilos_limit)
+        self._crab_estimate = min(max(getattr(self, '_crab_estimate', 0.0),
+                                      -self._alos_limit), self._alos_limit)
 
     @property
     def route(self) -> Route:
@@ -384,6 +477,7 @@ class LosGuidance:
             self._route = _check_route(route)
         self._segment = 0
         self._finished = False
+        self._reset_states()
 
     def set_lookahead(self, lookahead: float) -> None:
         """
@@ -404,10 +498,13 @@ class LosGuidance:
         Parameters
         ----------
         law : str
-            ``'paper'`` or ``'crab'``.
+            One of :data:`LOS_LAWS`; a change zeroes the ILOS and ALOS states.
 
         """
-        self._law = _check_law(law)
+        law = _check_law(law)
+        if law != self._law:
+            self._law = law
+            self._integral = self._crab_estimate = self._rate = 0.0
 
     def _progress(self, position: np.ndarray, segment: int) -> tuple[float, float]:
         """Return the along-track distance and the distance to the end waypoint."""
@@ -421,8 +518,24 @@ class LosGuidance:
         return (distance <= self._route.acceptance_radius
                 or along >= self._route.segment_length(segment))
 
+    def _integrate(self, time: float | None) -> None:
+        """Advance the ILOS or ALOS state from the previous update to ``time`` (s)."""
+        if time is None:
+            return
+        dt = time - self._last_time if self._last_time is not None else 0.0
+        self._last_time = time
+        if dt <= 0.0:
+            return
+        if self._law == 'ilos':
+            limit = self._ilos_limit
+            self._integral = min(max(self._integral + dt * self._rate, -limit), limit)
+        elif self._law == 'alos':
+            limit = self._alos_limit
+            self._crab_estimate = min(max(self._crab_estimate + dt * self._rate, -limit),
+                                      limit)
+
     def update(self, north: float, east: float, psi: float, u: float = 0.0,
-               v: float = 0.0) -> GuidanceOutput:
+               v: float = 0.0, time: float | None = None) -> GuidanceOutput:
         """
         Advance the waypoint logic and compute the guidance for one ship state.
 
@@ -438,6 +551,9 @@ class LosGuidance:
             Surge speed, m/s, body frame (used by law ``'crab'``).
         v : float
             Sway speed, m/s, body frame, positive to starboard (used by law ``'crab'``).
+        time : float or None
+            Time of the measurement, s (any origin); the ILOS and ALOS states integrate
+            over the time since the previous update. None: they hold.
 
         Returns
         -------
@@ -450,7 +566,8 @@ class LosGuidance:
             If an input is not a finite number.
 
         """
-        values = {'north': north, 'east': east, 'psi': psi, 'u': u, 'v': v}
+        values = {'north': north, 'east': east, 'psi': psi, 'u': u, 'v': v,
+                  'time': 0.0 if time is None else time}
         for name, value in values.items():
             try:
                 finite = math.isfinite(value)
@@ -474,8 +591,23 @@ class LosGuidance:
         psi_path = route.segment_angle(segment)
         along, e, psi_bar = path_errors(north, east, float(psi), start[0], start[1], psi_path)
         distance = float(np.hypot(*(route.waypoints[segment + 1] - position)))
-        psi_los_bar = -e / math.sqrt(e * e + self._lookahead * self._lookahead)
-        crab_angle = math.atan2(float(v), float(u)) if self._law == 'crab' else 0.0
+        self._integrate(time)
+        lookahead = self._lookahead
+        law = self._law
+        crab_angle = 0.0
+        if law == 'ilos':
+            shifted = e + self._integral
+            denominator = shifted * shifted + lookahead * lookahead
+            psi_los_bar = -shifted / math.sqrt(denominator)
+            self._rate = self._ilos_gain * lookahead * e / denominator
+        else:
+            psi_los_bar = -e / math.sqrt(e * e + lookahead * lookahead)
+            if law == 'crab':
+                crab_angle = math.atan2(float(v), float(u))
+            elif law == 'alos':
+                crab_angle = self._crab_estimate
+                self._rate = self._alos_gain * lookahead * e / math.sqrt(
+                    lookahead * lookahead + e * e)
         psi_bar_ref = wrap_to_pi(psi_los_bar - crab_angle)
         psi_ref = wrap_to_pi(psi_path + psi_bar_ref)
         tangent = np.array([math.cos(psi_path), math.sin(psi_path)])
@@ -485,4 +617,4 @@ class LosGuidance:
             psi_los_bar=psi_los_bar, crab_angle=crab_angle, psi_bar_ref=psi_bar_ref,
             psi_ref=psi_ref, los_point=(float(los_point[0]), float(los_point[1])),
             along_track=along, distance_to_waypoint=distance, finished=self._finished,
-            switched=switched)
+            switched=switched, integral=self._integral if law == 'ilos' else 0.0)

@@ -104,6 +104,41 @@ def settling_time(t: np.ndarray, e: np.ndarray, band: float | None = None) -> fl
     return float(t[last + 1] - t[0])
 
 
+def steady_offset(t: np.ndarray, e: np.ndarray, segment: np.ndarray) -> tuple:
+    """
+    Return the steady cross-track offset and RMS on the final leg, m.
+
+    The final leg is the last segment the run reached; "steady" is the second half (in
+    time) of the samples on it, so the approach after the last switch is left out. The
+    offset is the mean of e there (what a constant disturbance leaves), the RMS the
+    residual spread about zero (waves and noise included).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, s.
+    e : numpy.ndarray
+        Cross-track error, m.
+    segment : numpy.ndarray
+        Active segment per sample.
+
+    Returns
+    -------
+    tuple of float or None
+        (mean e, RMS of e) over the steady part, m; (None, None) without samples.
+
+    """
+    if t.size == 0:
+        return None, None
+    start = segment_periods(segment)[-1][0]
+    times = t[start:]
+    steady = start + np.flatnonzero(times >= 0.5 * (times[0] + times[-1]))
+    values = e[steady]
+    if values.size == 0:
+        return None, None
+    return float(np.mean(values)), float(np.sqrt(np.mean(values ** 2)))
+
+
 def compute_metrics(log: Mapping[str, np.ndarray], delta_max: float,
                     control_period: float) -> dict:
     """
@@ -141,6 +176,7 @@ def compute_metrics(log: Mapping[str, np.ndarray], delta_max: float,
     saturated = np.abs(delta) >= delta_max - SATURATION_TOLERANCE
     solve = np.asarray(log.get('solve_time', np.full(t.size, np.nan)), dtype=float)
     solve = solve[np.isfinite(solve)]
+    final_offset, final_rms = steady_offset(t, e, segment)
     return {
         'samples': int(t.size),
         'duration_s': float(t[-1] - t[0]) if t.size else 0.0,
@@ -158,4 +194,7 @@ def compute_metrics(log: Mapping[str, np.ndarray], delta_max: float,
         if solve.size else None,
         'solve_time_p99_ms': _finite_or_none(np.percentile(solve, 99) * 1e3)
         if solve.size else None,
+        'steady_offset_m': final_offset,
+        'final_leg_rms_m': final_rms,
+        'route_completed': bool(finished.any()),
     }

@@ -23,7 +23,7 @@ errors -> controller -> simulator), which is what makes the lockstep graph repro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 import sys
 from typing import Any, Mapping
@@ -32,13 +32,16 @@ import numpy as np
 
 from ship_los_mpc.core import config as cfg
 from ship_los_mpc.core.controller import make_controller
+from ship_los_mpc.core.estimator import OdometryFilter
 from ship_los_mpc.core.guidance import build_route, LosGuidance
 from ship_los_mpc.core.metrics import compute_metrics
+from ship_los_mpc.core.model_error import prediction_vessel
 from ship_los_mpc.core.reference import control_input
 from ship_los_mpc.core.run_log import COLUMN_TYPES, log_arrays, LOG_COLUMNS, LogRow
 from ship_los_mpc.core.settings import (check_controller_timing, ControllerConfig,
-                                        GuidanceConfig, SharedConfig, SimulatorConfig)
-from ship_los_mpc.core.vessel import load_vessel, VesselSimulator
+                                        EstimatorConfig, GuidanceConfig, SharedConfig,
+                                        SimulatorConfig)
+from ship_los_mpc.core.vessel import load_vessel, VesselSimulator, VesselState
 import yaml
 
 #: Node sections of a parameter file and the configuration groups each one holds.
@@ -46,6 +49,7 @@ NODE_GROUPS = {
     'vessel_simulator': (SimulatorConfig,),
     'los_guidance': (GuidanceConfig,),
     'mpc_controller': (ControllerConfig,),
+    'state_estimator': (EstimatorConfig,),
 }
 #: Parameters every ROS node has; allowed in any section and ignored offline.
 ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
@@ -78,6 +82,7 @@ class Scenario:
     simulator: SimulatorConfig
     guidance: GuidanceConfig
     controller: ControllerConfig
+    estimator: EstimatorConfig = EstimatorConfig()
 
     @property
     def name(self) -> str:
@@ -200,10 +205,14 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) 
     except cfg.ConfigError as exc:
         raise cfg.ConfigError('mpc_controller.' + exc.name, exc.reason) from None
     guidance = built['los_guidance']
+    try:
+        prediction_vessel(built['shared'].vessel_model, built['mpc_controller'])
+    except (OSError, ValueError) as exc:
+        raise cfg.ConfigError('mpc_controller.prediction_model', str(exc)) from None
     build_route(guidance, prefix='los_guidance.')
     return Scenario(path=str(path), shared=built['shared'],
                     simulator=built['vessel_simulator'], guidance=guidance,
-                    controller=built['mpc_controller'])
+                    controller=built['mpc_controller'], estimator=built['state_estimator'])
 
 
 @dataclass
@@ -218,6 +227,13 @@ class RunResult:
 def limit_in_force(scenario: Scenario) -> float:
     """Return the rudder angle limit that binds: controller's or actuator's, rad."""
     return min(scenario.controller.delta_max, scenario.simulator.rudder_max_angle)
+
+
+def filtered_state(estimator: OdometryFilter, time: float, x: VesselState) -> VesselState:
+    """Return the measurement ``x`` with pose and velocities replaced by the filter's."""
+    north, east, psi, u, v, r = estimator.update(time, (x.north, x.east, x.psi, x.u, x.v,
+                                                        x.r))
+    return replace(x, north=north, east=east, psi=psi, u=u, v=v, r=r)
 
 
 def run_offline(scenario: Scenario) -> RunResult:
@@ -241,13 +257,19 @@ def run_offline(scenario: Scenario) -> RunResult:
     sim = VesselSimulator(model, scenario.simulator, period)
     g = scenario.guidance
     route = build_route(g)
-    guidance = LosGuidance(route, g.lookahead, g.los_law)
-    controller = make_controller(model, scenario.controller, period)
+    guidance = LosGuidance(route, g.lookahead, g.los_law, **g.gains())
+    controller = make_controller(prediction_vessel(scenario.shared.vessel_model,
+                                                   scenario.controller),
+                                 scenario.controller, period)
+    estimator = OdometryFilter(scenario.estimator) if scenario.estimator.enabled else None
     rows: list[LogRow] = []
     finished = False
     while True:
         x = sim.measure()
-        out = guidance.update(x.north, x.east, x.psi, x.u, x.v)
+        # Guidance and controller see the filtered odometry when the estimator is on (as
+        # they read odom/filtered in the graph); the log keeps what odom carries.
+        y = x if estimator is None else filtered_state(estimator, sim.time, x)
+        out = guidance.update(y.north, y.east, y.psi, y.u, y.v, time=sim.time)
         finished = out.finished
         vessel = (x.north, x.east, x.psi, x.u, x.v, x.r, x.delta)
         if finished or sim.time >= scenario.simulator.time_limit:
@@ -255,8 +277,8 @@ def run_offline(scenario: Scenario) -> RunResult:
                                      out.segment, finished))
             break
         origin = route.waypoints[out.segment]
-        inp, _ = control_input(vessel[:6], (origin[0], origin[1], out.psi_path), out.psi_ref,
-                               x.delta)
+        inp, _ = control_input((y.north, y.east, y.psi, y.u, y.v, y.r),
+                               (origin[0], origin[1], out.psi_path), out.psi_ref, x.delta)
         result = controller.step(inp)
         rows.append(LogRow(
             sim.time, *vessel, delta_cmd=result.delta, e=inp.e, psi_bar=inp.psi_bar,

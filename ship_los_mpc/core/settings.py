@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import math
 
 from ship_los_mpc.core.config import ConfigError, item
+from ship_los_mpc.core.guidance import LOS_LAWS
 
 DEG = math.pi / 180.0
 
@@ -40,8 +41,9 @@ class SharedConfig:
     """Values every node of a graph reads from the ``/**`` section."""
 
     vessel_model: str = item(
-        'osv_1to50', '1', 'Vessel model (data file in ship_los_mpc/data/vessels); the MPC '
-        'predicts with the same model the simulator integrates', choices=VESSEL_MODELS,
+        'osv_1to50', '1', 'Vessel model (data file in ship_los_mpc/data/vessels) the simulator '
+        'integrates; the MPC predicts with it unless mpc_controller.prediction_model or a '
+        'prediction_*_scale says otherwise', choices=VESSEL_MODELS,
         read_only=True)
     control_period: float = item(
         0.5, 's', 'Sampling time T_s: simulator step in lockstep and MPC discretisation step',
@@ -78,6 +80,29 @@ class SimulatorConfig:
                                     'of the current speed', low=0.0, high=5.0)
     current_period: float = item(600.0, 's', 'Period of the current speed variation',
                                  low=1.0, high=1e6)
+    current_direction_variation: float = item(0.0, 'rad', 'Amplitude of a slow sinusoidal '
+                                              'variation of the current direction (period '
+                                              'current_period)', low=0.0, high=math.pi)
+    wave_height: float = item(0.0, 'm', 'Significant wave height Hs of the sea state (0: '
+                              'calm); model scale', low=0.0, high=30.0, read_only=True)
+    wave_peak_period: float = item(1.2, 's', 'Peak period Tp of the wave spectrum; model '
+                                   'scale', low=0.1, high=30.0, read_only=True)
+    wave_direction: float = item(0.5 * math.pi, 'rad', 'Mean direction the waves travel '
+                                 'towards, clockwise from north (NED)', low=-math.pi,
+                                 high=math.pi, read_only=True)
+    wave_spectrum: str = item('jonswap', '1', 'Wave spectrum: jonswap (DNV normalisation) '
+                              'or pierson_moskowitz', choices=('jonswap', 'pierson_moskowitz'),
+                              read_only=True)
+    wave_gamma: float = item(3.3, '1', 'JONSWAP peak enhancement factor', low=1.0, high=7.0,
+                             read_only=True)
+    wave_components: int = item(100, '1', 'Frequency components of the wave realisation',
+                                low=1, high=2000, read_only=True)
+    wave_seed: int = item(0, '1', 'Seed of the wave frequencies and phases', low=0,
+                          high=2**31 - 1, read_only=True)
+    wave_first_order: bool = item(True, '1', 'Superpose the first-order wave-frequency '
+                                  'motion on the measured pose and velocity', read_only=True)
+    wave_drift: bool = item(True, '1', 'Apply the mean and slowly varying wave drift force',
+                            read_only=True)
     noise_position_std: float = item(0.0, 'm', 'Std. dev. of position measurement noise',
                                      low=0.0, high=100.0)
     noise_heading_std: float = item(0.0, 'rad', 'Std. dev. of heading measurement noise',
@@ -123,7 +148,21 @@ class GuidanceConfig:
     lookahead: float = item(4.8, 'm', 'LOS lookahead distance Delta', low=0.0, high=1e5,
                             exclusive_low=True)
     los_law: str = item('paper', '1', 'paper: psi_bar = psi_LOS (eq. 3); crab: psi_bar + '
-                        'atan(v/u) = psi_LOS (eq. 5)', choices=('paper', 'crab'))
+                        'atan(v/u) = psi_LOS (eq. 5); ilos: integral LOS (Borhaug et al. '
+                        '2008); alos: adaptive LOS (Fossen 2023)', choices=LOS_LAWS)
+    ilos_gain: float = item(0.1, 'm/s', 'ILOS integral gain sigma: q_dot = sigma Delta e / '
+                            '((e + q)^2 + Delta^2), psi_LOS of e + q', low=0.0, high=100.0)
+    ilos_integral_limit: float = item(5.0, 'm', 'Anti-windup bound of the ILOS integral '
+                                      'state |q|', low=0.0, high=1e4)
+    alos_gain: float = item(0.01, 'rad/(m s)', 'ALOS adaptation gain gamma: beta_hat_dot = '
+                            'gamma Delta e / sqrt(Delta^2 + e^2)', low=0.0, high=10.0)
+    alos_crab_limit: float = item(0.5, 'rad', 'Projection bound of the ALOS crab-angle '
+                                  'estimate |beta_hat| (anti-windup)', low=0.0, high=1.5)
+
+    def gains(self) -> dict:
+        """Return the ILOS/ALOS gains and bounds as keyword arguments of LosGuidance."""
+        return {'ilos_gain': self.ilos_gain, 'ilos_integral_limit': self.ilos_integral_limit,
+                'alos_gain': self.alos_gain, 'alos_crab_limit': self.alos_crab_limit}
 
     def validate(self) -> None:
         """Check that the two waypoint arrays pair up."""
@@ -171,6 +210,23 @@ class ControllerConfig:
     pid_kd: float = item(3.0, 's', 'PID derivative gain on the yaw rate', low=0.0, high=1e4)
     pid_integral_limit: float = item(10 * DEG, 'rad', 'Anti-windup bound of the integral '
                                      'term', low=0.0, high=1.0)
+    prediction_model: str = item('', '1', 'Vessel model the MPC predicts with (data file '
+                                 'name); empty: the shared vessel_model the simulator '
+                                 'integrates', choices=('',) + VESSEL_MODELS, read_only=True)
+    prediction_added_mass_scale: float = item(1.0, '1', 'Factor on the added-mass '
+                                              'coefficients of the prediction model',
+                                              low=0.1, high=5.0, read_only=True)
+    prediction_damping_scale: float = item(1.0, '1', 'Factor on the damping (hydrodynamic '
+                                           'force) coefficients of the prediction model',
+                                           low=0.1, high=5.0, read_only=True)
+    prediction_rudder_scale: float = item(1.0, '1', 'Factor on the rudder coefficients of '
+                                          'the prediction model', low=0.1, high=5.0,
+                                          read_only=True)
+    offset_free: bool = item(False, '1', 'Offset-free MPC: estimate a constant sway/yaw '
+                             'disturbance and steer to the steady state it implies')
+    disturbance_time_constant: float = item(10.0, 's', 'Time constant of the disturbance '
+                                            'observer of the offset-free MPC', low=0.5,
+                                            high=1e4)
     stale_timeout: float = item(2.0, 's', 'Input older than this (node clock) is stale: the '
                                 'controller commands its safe fallback', low=0.01, high=600.0)
 
@@ -178,6 +234,29 @@ class ControllerConfig:
         """Check relations between items."""
         if self.l_bar_min > self.l_bar_max:
             raise ConfigError('l_bar_min', 'must not exceed l_bar_max')
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Parameters of the odometry Kalman filter (node ``state_estimator``)."""
+
+    enabled: bool = item(False, '1', 'Filter odom through state_estimator: the graph starts '
+                         'it and guidance and controller read odom/filtered (the offline run '
+                         'filters alike)', read_only=True)
+    position_std: float = item(0.02, 'm', 'Assumed std. dev. of the position measurement',
+                               low=0.0, high=100.0, exclusive_low=True)
+    heading_std: float = item(0.0087, 'rad', 'Assumed std. dev. of the heading measurement',
+                              low=0.0, high=1.0, exclusive_low=True)
+    velocity_std: float = item(0.01, 'm/s', 'Assumed std. dev. of the surge/sway '
+                               'measurement', low=0.0, high=10.0, exclusive_low=True)
+    yaw_rate_std: float = item(0.0087, 'rad/s', 'Assumed std. dev. of the yaw-rate '
+                               'measurement', low=0.0, high=1.0, exclusive_low=True)
+    acceleration_std: float = item(0.005, 'm/s^2', 'Process noise: std. dev. of the '
+                                   'surge/sway acceleration (white)', low=0.0, high=100.0,
+                                   exclusive_low=True)
+    yaw_acceleration_std: float = item(0.005, 'rad/s^2', 'Process noise: std. dev. of the '
+                                       'yaw acceleration (white)', low=0.0, high=100.0,
+                                       exclusive_low=True)
 
 
 def check_controller_timing(shared: SharedConfig, controller: ControllerConfig) -> None:

@@ -40,7 +40,8 @@ from ship_los_mpc import frames
 from ship_los_mpc.contract import EXIT_CONFIG, MAP_FRAME, nanoseconds_to_sec_nanosec, \
     PARENT_PID_ENV
 from ship_los_mpc.core.config import ConfigError, iter_items
-from ship_los_mpc.core.settings import SharedConfig, SimulatorConfig
+from ship_los_mpc.core.model_error import prediction_vessel
+from ship_los_mpc.core.settings import ControllerConfig, SharedConfig, SimulatorConfig
 from ship_los_mpc.core.vessel import load_vessel, VesselModel
 from ship_los_mpc.nodes.rclpy_private import events_executor, RCLError
 from std_msgs.msg import Header
@@ -209,6 +210,24 @@ def configured_vessel(shared: SharedConfig) -> VesselModel:
         return load_vessel(shared.vessel_model)
     except (OSError, ValueError, KeyError) as error:
         raise ConfigError('vessel_model', f'cannot load {shared.vessel_model!r}: '
+                          f'{error}') from None
+
+
+def configured_prediction_vessel(shared: SharedConfig,
+                                 controller: ControllerConfig) -> VesselModel:
+    """
+    Load the controller's prediction model (``prediction_model`` and its scale factors).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``prediction_model`` when it cannot be built.
+
+    """
+    try:
+        return prediction_vessel(shared.vessel_model, controller)
+    except (OSError, ValueError, KeyError) as error:
+        raise ConfigError('prediction_model', f'cannot build the prediction model: '
                           f'{error}') from None
 
 

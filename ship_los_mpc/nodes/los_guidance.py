@@ -84,7 +84,7 @@ class LosGuidanceNode(Node):
         self._config = self._params.get(GuidanceConfig)
         self._applied_version = self._params.version
         self._guidance = LosGuidance(build_route(self._config), self._config.lookahead,
-                                     self._config.los_law)
+                                     self._config.los_law, **self._config.gains())
         self._complete = False
         # Serialised once: segment and LOS point are filled in at each step.
         self._pose_template = CdrTemplate(PoseStamped(
@@ -134,6 +134,8 @@ class LosGuidanceNode(Node):
             self._guidance.set_lookahead(new.lookahead)
         if new.los_law != old.los_law:
             self._guidance.set_law(new.los_law)
+        if new.gains() != old.gains():
+            self._guidance.set_gains(**new.gains())
 
     def _on_waypoints(self, msg: Path) -> None:
         if msg.header.frame_id not in ('', MAP_FRAME):
@@ -171,7 +173,9 @@ class LosGuidanceNode(Node):
             self.get_logger().warning('ignoring implausible odometry (position or speed '
                                       'beyond its limit)', throttle_duration_sec=5.0)
             return
-        out = self._guidance.update(north, east, psi, u, v)
+        # Seconds as the offline runner has them (k T exactly for the lockstep steps).
+        out = self._guidance.update(north, east, psi, u, v,
+                                    time=stamp_to_nanoseconds(stamp) / 1e9)
         if out.finished and not self._complete:
             self._complete = True
             self._complete_pub.publish(Bool(data=True))
@@ -193,7 +197,9 @@ class LosGuidanceNode(Node):
             K.PSI_BAR: _number(out.psi_bar), K.PSI_BAR_REF: _number(out.psi_bar_ref),
             K.PSI_PATH: _number(out.psi_path), K.ALONG_TRACK: _number(out.along_track),
             K.DISTANCE_TO_WAYPOINT: _number(out.distance_to_waypoint),
-            K.LOOKAHEAD: _number(self._guidance.lookahead), K.LOS_LAW: self._guidance.law}
+            K.LOOKAHEAD: _number(self._guidance.lookahead), K.LOS_LAW: self._guidance.law,
+            K.ILOS_INTEGRAL: _number(out.integral),
+            K.ALOS_CRAB_ESTIMATE: _number(self._guidance.crab_estimate)}
         message = ('route complete' if out.finished
                    else f'segment {out.segment} of {route.segment_count}')
         self._diag_pub.publish(DiagnosticArray(header=header(stamp), status=[DiagnosticStatus(

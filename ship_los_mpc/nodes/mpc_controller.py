@@ -55,7 +55,7 @@ import math
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -68,7 +68,8 @@ from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.controller import Controller
 from ship_los_mpc.core.reference import control_input, predicted_positions
 from ship_los_mpc.core.settings import check_controller_timing, ControllerConfig, SharedConfig
-from ship_los_mpc.nodes.common import all_finite, configured_vessel, header, LATCHED_QOS, \
+from ship_los_mpc.nodes.common import all_finite, configured_prediction_vessel, header, \
+    LATCHED_QOS, \
     nanoseconds_to_stamp, ned_of_pose, plausible_odometry, pose_values, run_node, STREAM_QOS
 from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.nodes.serialized import CdrTemplate, placeholder_pose, PLACEHOLDER_STAMP, \
@@ -111,7 +112,7 @@ class MpcControllerNode(Node):
             self._params = NodeParameters(self, (SharedConfig, ControllerConfig),
                                           check_function=_check_timeout)
             shared = self._params.get(SharedConfig)
-            model = configured_vessel(shared)
+            model = configured_prediction_vessel(shared, self._params.get(ControllerConfig))
         except ConfigError:
             self.destroy_node()
             raise
@@ -128,6 +129,8 @@ class MpcControllerNode(Node):
         self._command_pub = self.create_publisher(Float64, c.RUDDER_COMMAND, STREAM_QOS)
         self._path_pub = self.create_publisher(Path, c.PREDICTED_PATH, STREAM_QOS)
         self._l_bar_pub = self.create_publisher(Float64, c.LOS_PARAMETER, STREAM_QOS)
+        self._disturbance_pub = self.create_publisher(AccelStamped, c.DISTURBANCE_ESTIMATE,
+                                                      STREAM_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, c.DIAGNOSTICS, STREAM_QOS)
         self.create_subscription(Odometry, c.ODOM, self._on_odom, STREAM_QOS)
         self.create_subscription(JointState, c.JOINT_STATES, self._on_joint_states,
@@ -303,6 +306,7 @@ class MpcControllerNode(Node):
                            'non-finite controller input: rudder midships')
             return
         result = self._controller.step(inp)
+        disturbance = getattr(self._controller.implementation, 'disturbance', (0.0, 0.0))
         delta = result.delta if all_finite(result.delta) else SAFE_RUDDER
         l_bar = result.l_bar if all_finite(result.l_bar) else 0.0
         self._done(ns)
@@ -324,9 +328,12 @@ class MpcControllerNode(Node):
             K.E: _number(e), K.PSI_BAR: _number(psi_bar), K.PSI_BAR_REF: _number(psi_bar_ref),
             K.DELTA_APPLIED: _number(parts['rudder']), K.DELTA_COMMAND: _number(delta),
             K.L_BAR: _number(l_bar),
-            K.PREDICTED: diagnostic_bool(result.predicted is not None)},
+            K.PREDICTED: diagnostic_bool(result.predicted is not None),
+            K.DISTURBANCE_SWAY: _number(disturbance[0]),
+            K.DISTURBANCE_YAW: _number(disturbance[1])},
             self._input_age(ns))
         self._l_bar_pub.publish(Float64(data=l_bar))
+        self._publish_disturbance(stamp, disturbance)
         if result.predicted is not None:
             origin_north, origin_east, psi_path = parts['segment']
             positions = predicted_positions(result.predicted, along, origin_north,
@@ -381,6 +388,13 @@ class MpcControllerNode(Node):
         self._lost_command = delta if self._command_pub.get_subscription_count() == 0 \
             else None
         self._command_pub.publish(Float64(data=float(delta)))
+
+    def _publish_disturbance(self, stamp, disturbance) -> None:
+        """Publish the offset-free disturbance estimate, body frame FLU (REP 103)."""
+        msg = AccelStamped(header=header(stamp, c.BASE_FRAME))
+        _, msg.accel.linear.y, msg.accel.angular.z = frames.frd_to_flu_velocity(
+            0.0, float(disturbance[0]), float(disturbance[1]))
+        self._disturbance_pub.publish(msg)
 
     def _resend_lost_command(self) -> None:
         if self._lost_command is not None and self._command_pub.get_subscription_count() > 0:

@@ -134,6 +134,9 @@ class NodeSpec:
     ready_topics : tuple of str
         Topics (absolute names) the node must have subscribed to before the simulator
         starts, for example a recorder's topics of guidance and controller.
+    remappings : mapping
+        Topic remappings ``{from: to}`` (``-r from:=to``), for example ``odom`` to
+        ``odom/filtered`` behind the state estimator.
 
     """
 
@@ -143,6 +146,7 @@ class NodeSpec:
     params_file: bool = True
     odom_subscriber: bool = False
     ready_topics: tuple = ()
+    remappings: Mapping[str, str] = field(default_factory=dict)
 
 
 def recorder_node(output: Path) -> NodeSpec:
@@ -218,6 +222,8 @@ def node_command(spec: NodeSpec, params_file: Optional[str]) -> list[str]:
         overrides = {'use_sim_time': True, **overrides}
     for key, value in overrides.items():
         command += ['-p', f'{spec.name}:{key}:={_ros_value(value)}']
+    for source, target in spec.remappings.items():
+        command += ['-r', f'{source}:={target}']
     return command
 
 
@@ -553,8 +559,22 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
     extras = list(extra_nodes)
     if record:
         extras.insert(0, recorder_node(out / f'{scenario.name}.mcap'))
-    odom_subscribers = 3 + sum(1 for spec in extras if spec.odom_subscriber)
-    nodes = extras + [NodeSpec(c.LOS_GUIDANCE), NodeSpec(c.MPC_CONTROLLER)]
+    if scenario.estimator.enabled:
+        # Guidance and controller read the filtered odometry; only the estimator and this
+        # runner's monitor subscribe to odom itself.
+        filtered = {c.ODOM: c.ODOM_FILTERED}
+        extras.append(NodeSpec(c.STATE_ESTIMATOR, odom_subscriber=True))
+        core = [NodeSpec(c.LOS_GUIDANCE, remappings=filtered,
+                         ready_topics=(c.absolute(c.ODOM_FILTERED),)),
+                NodeSpec(c.MPC_CONTROLLER, remappings=filtered,
+                         ready_topics=(c.absolute(c.ODOM_FILTERED),))]
+    else:
+        core = [NodeSpec(c.LOS_GUIDANCE), NodeSpec(c.MPC_CONTROLLER)]
+    # The runner's monitor, the extras that read odom, guidance and controller unless
+    # they read the filtered odometry.
+    odom_subscribers = (1 + sum(1 for spec in extras if spec.odom_subscriber)
+                        + (0 if scenario.estimator.enabled else 2))
+    nodes = extras + core
     simulator = NodeSpec(c.VESSEL_SIMULATOR, sim_time=False, parameters={
         'mode': mode, 'wait_for_subscribers': odom_subscribers})
     if stall_timeout is None:

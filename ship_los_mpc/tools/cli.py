@@ -134,12 +134,13 @@ def cmd_paper(args: argparse.Namespace) -> int:
 def parameter_table() -> str:
     """Return every parameter of every node as Markdown, from the configuration dataclasses."""
     from ship_los_mpc.core.config import iter_items
-    from ship_los_mpc.core.settings import (ControllerConfig, GuidanceConfig, SharedConfig,
-                                            SimulatorConfig)
+    from ship_los_mpc.core.settings import (ControllerConfig, EstimatorConfig, GuidanceConfig,
+                                            SharedConfig, SimulatorConfig)
     from ship_los_mpc.recording.config import RecorderConfig
     groups = (('/** (shared: vessel_simulator, mpc_controller)', SharedConfig),
               ('vessel_simulator', SimulatorConfig), ('los_guidance', GuidanceConfig),
-              ('mpc_controller', ControllerConfig), ('mcap_recorder', RecorderConfig))
+              ('mpc_controller', ControllerConfig), ('state_estimator', EstimatorConfig),
+              ('mcap_recorder', RecorderConfig))
     lines = []
     for section, group in groups:
         lines += [f'**{section}**', '', '| parameter | default | unit | range | live | meaning |',
@@ -184,6 +185,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(args.which)
 
 
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """Run the robustness study (current, waves, noise, model error) offline."""
+    from ship_los_mpc.tools.robustness import run
+    return run(args.study, args.out, jobs=args.jobs, figures=args.figures)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``ship-los-mpc``."""
     parser = argparse.ArgumentParser(prog='ship-los-mpc', description=__doc__)
@@ -218,6 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_param)
     p = sub.add_parser('params', help=cmd_params.__doc__)
     p.set_defaults(func=cmd_params)
+    p = sub.add_parser('robustness', help=cmd_robustness.__doc__)
+    p.add_argument('study', nargs='?', default='config/robustness_study.yaml')
+    p.add_argument('--out', default='runs/robustness')
+    p.add_argument('--jobs', type=int, default=2, help='worker processes (default 2)')
+    p.add_argument('--figures', help='folder for the PNG figures (default: --out)')
+    p.set_defaults(func=cmd_robustness)
     p = sub.add_parser('bench', help=cmd_bench.__doc__)
     p.add_argument('which', nargs='*', help='benchmarks to run (default: all)')
     p.set_defaults(func=cmd_bench)

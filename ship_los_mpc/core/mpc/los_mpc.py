@@ -31,6 +31,7 @@ import numpy as np
 
 from ship_los_mpc.core.control_types import bounded_step, ControlInput, ControlResult, \
     hold_delta
+from ship_los_mpc.core.disturbance import DisturbanceObserver
 from ship_los_mpc.core.mpc.osqp_solver import osqp_settings, osqp_setup, SOLVED, \
     SOLVED_INACCURATE, STATUS_NAMES
 from ship_los_mpc.core.mpc.prediction import prediction_model, PredictionModel
@@ -153,6 +154,11 @@ class LosMpc:
         return self._period
 
     @property
+    def disturbance(self) -> np.ndarray:
+        """Return the offset-free disturbance estimate (sway m/s^2, yaw rad/s^2), body."""
+        return self._observer.estimate
+
+    @property
     def l_bar(self) -> float:
         """Return the LOS parameter applied at the last step (0 unless variable_los)."""
         return self._l_prev
@@ -171,6 +177,8 @@ class LosMpc:
         self._solver = osqp_setup(p_matrix, a_matrix, self._lower, self._upper,
                                   osqp_settings(config))
         self._zero_warm = (np.zeros(layout.n), np.zeros(layout.m))
+        # Linear cost: -2 R delta_s on the inputs makes R (u - delta_s)^2 (offset-free).
+        self._q = np.zeros(layout.n)
 
     def _set_constant_bounds(self, config: ControllerConfig) -> None:
         # The bound vectors are kept between steps; step() writes the rows that change.
@@ -180,6 +188,8 @@ class LosMpc:
     def reset(self) -> None:
         """Forget the previous plan, the warm start and the previous l_bar."""
         self._l_prev = 0.0
+        self._observer = DisturbanceObserver(self._model, self._period,
+                                             self._config.disturbance_time_constant)
         self._plan: Optional[dict] = None
         self._plan_age = 0
         self._warm: Optional[tuple] = None
@@ -220,6 +230,10 @@ class LosMpc:
             if not np.array_equal(new_p, self._layout.p_diagonal(old)):
                 self._solver.update_data_mat(new_p, None, None, None)
             self._set_constant_bounds(config)
+        if config.disturbance_time_constant != old.disturbance_time_constant:
+            self._observer.set_time_constant(config.disturbance_time_constant)
+        if not config.offset_free:
+            self._observer.reset()
         self._config = config
 
     def step(self, inp: ControlInput) -> ControlResult:
@@ -243,8 +257,10 @@ class LosMpc:
         if not inp.is_finite():
             return self._fallback(inp, 'invalid_input', 0, 0.0, allow_plan=False)
         l_lin = self._l_prev if layout.has_l else 0.0
+        disturbance = (self._observer.update(inp.u, inp.v, inp.r, inp.delta_applied)
+                       if config.offset_free else None)
         try:
-            pm = prediction_model(self._model, config, self._period, inp, l_lin)
+            pm = prediction_model(self._model, config, self._period, inp, l_lin, disturbance)
         except (ArithmeticError, ValueError):
             # Where numpy gives inf, Python floats raise OverflowError and math.cos(inf) a
             # ValueError: the state or reference is absurd.
@@ -269,7 +285,8 @@ class LosMpc:
 
         solver = self._solver
         try:
-            if (solver.update_data_vec(None, lower, upper)
+            self._q[layout.inputs] = -2.0 * config.r * pm.u_ref
+            if (solver.update_data_vec(self._q, lower, upper)
                     or solver.update_data_mat(None, None, self._ax, None)):
                 raise ValueError('OSQP rejected the updated data')
             self._warm_start(pm)

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg
 
 from ship_los_mpc.core.control_types import ControlInput
+from ship_los_mpc.core.disturbance import steady_target
 from ship_los_mpc.core.settings import ControllerConfig
 
 
@@ -172,6 +173,8 @@ class PredictionModel:
         d x_r / d l_bar: (0, psi_bar_LOS, 0, 0) for variable_los, else 0.
     x0 : numpy.ndarray, shape (4,)
         Measured state [e, psi_bar, v, r].
+    u_ref : float
+        Rudder angle of the target, rad: 0, or the offset-free target delta_s.
 
     """
 
@@ -182,6 +185,7 @@ class PredictionModel:
     x_ref: np.ndarray
     x_ref_l: np.ndarray
     x0: np.ndarray
+    u_ref: float = 0.0
 
     def initial_deviation(self) -> np.ndarray:
         """Return x_0 - x_ref (the part of x~_0 that does not depend on l_bar)."""
@@ -195,7 +199,8 @@ class PredictionModel:
 
 
 def prediction_model(model, config: ControllerConfig, control_period: float,
-                     inp: ControlInput, l_bar_lin: float = 0.0) -> PredictionModel:
+                     inp: ControlInput, l_bar_lin: float = 0.0,
+                     disturbance: np.ndarray | None = None) -> PredictionModel:
     """
     Linearise and discretise the error model for one MPC step.
 
@@ -211,6 +216,11 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
         Measured state and LOS angle of this step.
     l_bar_lin : float
         LOS parameter the reference is linearised at (variable_los only), 1.
+    disturbance : numpy.ndarray, shape (2,), optional
+        Offset-free MPC: estimated sway (m/s^2) and yaw (rad/s^2) disturbance. The model
+        gets it as a constant drift and the reference moves by the steady target
+        (x_s, delta_s) of ``core.disturbance.steady_target``; x_r + x_s with the rudder at
+        delta_s is then an equilibrium of the disturbed model (the e row taken exactly).
 
     Returns
     -------
@@ -235,7 +245,18 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
         h = np.zeros(4)
     else:
         raise ValueError(f'unknown linearisation {config.linearisation!r}')
-    return PredictionModel(a_d=a_d, b_d=b_d, g=g, h=h, x_ref=x_ref, x_ref_l=x_ref_l, x0=x0)
+    u_ref = 0.0
+    if disturbance is not None:
+        x_s, u_ref = steady_target(a_c[2:, 2:], b_c[2:], disturbance, inp.u, config.delta_max)
+        # What is left of the disturbed dynamics at the target (nonzero only where the
+        # rudder target was clipped); e_dot there is zero by the choice of psi_s.
+        rest = a_c @ x_s + b_c * u_ref
+        rest[2:] += disturbance
+        rest[:2] = 0.0
+        g = g + g_d @ rest - b_d * u_ref
+        x_ref = x_ref + x_s
+    return PredictionModel(a_d=a_d, b_d=b_d, g=g, h=h, x_ref=x_ref, x_ref_l=x_ref_l, x0=x0,
+                           u_ref=u_ref)
 
 
 __all__ = ['PredictionModel', 'discretise', 'error_dynamics', 'error_jacobian',

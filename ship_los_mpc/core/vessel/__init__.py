@@ -33,11 +33,12 @@ Coefficients live in ``ship_los_mpc/data/vessels/<name>.yaml``.
 
 from ship_los_mpc.core.vessel.abkowitz import PaperAbkowitzModel
 from ship_los_mpc.core.vessel.actuator import RudderActuator
-from ship_los_mpc.core.vessel.loader import available_vessels, DATA_DIR, load_vessel
+from ship_los_mpc.core.vessel.loader import available_vessels, DATA_DIR, load_vessel, \
+    vessel_data, vessel_from_data
 from ship_los_mpc.core.vessel.mariner import MarinerModel
 from ship_los_mpc.core.vessel.model import VesselModel
 from ship_los_mpc.core.vessel.simulator import VesselSimulator, VesselState
 
 __all__ = ['DATA_DIR', 'VesselModel', 'PaperAbkowitzModel', 'MarinerModel',
-           'available_vessels', 'load_vessel', 'VesselState', 'RudderActuator',
-           'VesselSimulator']
+           'available_vessels', 'load_vessel', 'vessel_data', 'vessel_from_data', 'VesselState',
+           'RudderActuator', 'VesselSimulator']

@@ -157,6 +157,12 @@ class PaperAbkowitzModel(VesselModel):
               + c['N_rv'] * ar * v + c['N_rr'] * ar * r + self.N_delta * delta)
         return fx, fy, fn
 
+    def force_acceleration(self, force):
+        """Return (u_dot, v_dot, r_dot) of an external (X, Y, N), see VesselModel."""
+        fx, fy, fn = force
+        return (fx / self._m11, self._i22 * fy + self._i23 * fn,
+                self._i32 * fy + self._i33 * fn)
+
     def accelerations(self, u, v, r, delta):
         """Return (u_dot, v_dot, r_dot), m/s^2, m/s^2, rad/s^2 (see VesselModel)."""
         fx, fy, fn = self._forces(u, v, r, delta)

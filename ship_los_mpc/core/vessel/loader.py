@@ -34,6 +34,35 @@ def available_vessels() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in DATA_DIR.glob('*.yaml')))
 
 
+def vessel_data(name: str) -> dict:
+    """
+    Return the content of the vessel data file ``<name>.yaml``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the choices) or a file that is no mapping.
+
+    """
+    choices = available_vessels()
+    if name not in choices:
+        raise ValueError(f'unknown vessel model {name!r}; choose one of {", ".join(choices)}')
+    with open(DATA_DIR / f'{name}.yaml', encoding='utf-8') as stream:
+        data = yaml.safe_load(stream)
+    if not isinstance(data, Mapping):
+        raise ValueError(f'vessel {name!r}: the data file is not a mapping')
+    return dict(data)
+
+
+def vessel_from_data(data: Mapping, name: str) -> VesselModel:
+    """Return the model of a vessel file's content (``name`` for error messages)."""
+    form = data.get('form')
+    if form not in _FORMS:
+        raise ValueError(f'vessel {name!r}: unknown form {form!r}; expected one of '
+                         f'{", ".join(_FORMS)}')
+    return _FORMS[form](data)
+
+
 def load_vessel(name: str) -> VesselModel:
     """
     Load a vessel model by name from ``ship_los_mpc/data/vessels/<name>.yaml``.
@@ -54,18 +83,7 @@ def load_vessel(name: str) -> VesselModel:
         For an unknown name (the message lists the choices) or an invalid data file.
 
     """
-    choices = available_vessels()
-    if name not in choices:
-        raise ValueError(f'unknown vessel model {name!r}; choose one of {", ".join(choices)}')
-    with open(DATA_DIR / f'{name}.yaml', encoding='utf-8') as stream:
-        data = yaml.safe_load(stream)
-    if not isinstance(data, Mapping):
-        raise ValueError(f'vessel {name!r}: the data file is not a mapping')
-    form = data.get('form')
-    if form not in _FORMS:
-        raise ValueError(f'vessel {name!r}: unknown form {form!r}; expected one of '
-                         f'{", ".join(_FORMS)}')
-    return _FORMS[form](data)
+    return vessel_from_data(vessel_data(name), name)
 
 
-__all__ = ['DATA_DIR', 'available_vessels', 'load_vessel']
+__all__ = ['DATA_DIR', 'available_vessels', 'load_vessel', 'vessel_data', 'vessel_from_data']

@@ -26,6 +26,9 @@ from typing import Any, Mapping
 import numpy as np
 from ship_los_mpc.core.vessel.model import number, VesselModel
 
+#: Density of sea water (the Mariner's prime system), kg/m^3.
+SEA_WATER_DENSITY = 1025.0
+
 
 class MarinerModel(VesselModel):
     """
@@ -149,6 +152,18 @@ class MarinerModel(VesselModel):
             others[:, i] = derivative[:, i]
             partials[:, i] = np.prod(others, axis=1)
         return values, self._coefficients @ partials
+
+    def force_acceleration(self, force):
+        """
+        Return (u_dot, v_dot, r_dot) of an external (X, Y, N), see VesselModel.
+
+        In the prime system X' = X / (0.5 rho L^2 U^2) and N' = N / (0.5 rho L^3 U^2) with
+        sea water rho = 1025 kg/m^3; U cancels in the accelerations.
+        """
+        fx, fy, fn = force
+        denominator = 0.5 * SEA_WATER_DENSITY * self.length ** 3
+        a = self._inverse @ np.array([fx, fy, fn / self.length]) / denominator
+        return float(a[0]), float(a[1]), float(a[2]) / self.length
 
     def accelerations(self, u, v, r, delta):
         """Return (u_dot, v_dot, r_dot), m/s^2, m/s^2, rad/s^2 (see VesselModel)."""

@@ -109,6 +109,24 @@ class VesselModel(ABC):
 
         """
 
+    @abstractmethod
+    def force_acceleration(self, force) -> tuple[float, float, float]:
+        """
+        Return the accelerations an external force and moment give the hull.
+
+        Parameters
+        ----------
+        force : tuple of float
+            (X in N, Y in N, N in N m), body axes (x forward, y starboard, z down).
+
+        Returns
+        -------
+        tuple of float
+            (u_dot, v_dot, r_dot), m/s^2, m/s^2, rad/s^2: the inverse of the mass matrix
+            (added mass included) times the force.
+
+        """
+
     def nu_dot(self, nu, delta: float) -> np.ndarray:
         """
         Return the body accelerations d nu / dt (:meth:`accelerations` as an array).

@@ -29,6 +29,7 @@ from ship_los_mpc.core.angles import wrap_to_pi
 from ship_los_mpc.core.settings import SimulatorConfig
 from ship_los_mpc.core.vessel.actuator import RudderActuator
 from ship_los_mpc.core.vessel.model import VesselModel
+from ship_los_mpc.core.waves import hull_dimensions, WaveField
 
 # RK4 is stable for h |lambda| up to about 2.78 on the negative real axis; keep a margin.
 _RK4_STABLE_STEP = 2.0
@@ -91,7 +92,14 @@ class VesselSimulator:
     accelerating water on the hull (displaced mass = m) is counted; the omitted
     difference to a model without it is ``M^-1 M_RB R^T v_c_dot``, of order
     ``2 pi current_variation / current_period`` (5e-4 m/s^2 for a 0.05 m/s variation
-    over 600 s).
+    over 600 s). The current direction may vary slowly too (``current_direction_variation``,
+    same period).
+
+    Waves (``wave_height`` > 0, :mod:`ship_los_mpc.core.waves`): the slowly varying drift
+    force acts on the integrated (low-frequency) state, evaluated at the start of each RK4
+    sub-step and held over it; the first-order wave-frequency motion is superposed on what
+    :meth:`measure` reports (Fossen's superposition model), not integrated. The sea
+    realisation is built at :meth:`reset` from the wave items and ``wave_seed``.
 
     Parameters
     ----------
@@ -167,6 +175,7 @@ class VesselSimulator:
             raise ValueError(f'initial state must be finite, got {state!r}')
         self._actuator = RudderActuator(c.rudder_max_angle, c.rudder_max_rate, state.delta)
         self._rng = np.random.default_rng(c.noise_seed)
+        self._waves = self._wave_field(c)
         self._time = 0.0
         self._x = np.array([state.north, state.east, wrap_to_pi(state.psi), state.u,
                             state.v, state.r], dtype=float)
@@ -174,13 +183,30 @@ class VesselSimulator:
                               delta_rate=0.0)
         return self._state
 
+    def _wave_field(self, c: SimulatorConfig) -> WaveField | None:
+        """Return the sea realisation of the configuration, or None in calm water."""
+        if c.wave_height <= 0.0:
+            return None
+        length, breadth, draft = hull_dimensions(self.model)
+        return WaveField(c.wave_height, c.wave_peak_period, c.wave_direction, c.wave_spectrum,
+                         c.wave_gamma, c.wave_components, c.wave_seed, length, breadth, draft,
+                         first_order=c.wave_first_order, drift=c.wave_drift)
+
+    @property
+    def waves(self) -> WaveField | None:
+        """Return the sea realisation in force (None in calm water)."""
+        return self._waves
+
     def _current(self, t: float) -> tuple[float, float]:
         """Return the current velocity (north, east) at time t, m/s, NED."""
         c = self._config
         speed = c.current_speed
-        if c.current_variation > 0.0:
-            speed += c.current_variation * math.sin(2.0 * math.pi * t / c.current_period)
-        return speed * math.cos(c.current_direction), speed * math.sin(c.current_direction)
+        direction = c.current_direction
+        if c.current_variation > 0.0 or c.current_direction_variation > 0.0:
+            phase = math.sin(2.0 * math.pi * t / c.current_period)
+            speed += c.current_variation * phase
+            direction += c.current_direction_variation * phase
+        return speed * math.cos(direction), speed * math.sin(direction)
 
     def current_velocity(self, time: float | None = None) -> np.ndarray:
         """Return the current velocity (north, east), m/s, NED, at ``time`` (s; default now)."""
@@ -193,14 +219,21 @@ class VesselSimulator:
         return (np.array([cos_psi * s.u - sin_psi * s.v, sin_psi * s.u + cos_psi * s.v])
                 + self.current_velocity())
 
-    def _derivative(self, x, t: float, delta: float) -> np.ndarray:
-        """Return d/dt of (north, east, psi, u_r, v_r, r) at time t, s."""
+    def _derivative(self, x, t: float, delta: float, extra=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Return d/dt of (north, east, psi, u_r, v_r, r) at time t, s (plus ``extra``)."""
         _, _, psi, u, v, r = x
         cn, ce = self._current(t)
         cos_psi, sin_psi = math.cos(psi), math.sin(psi)
         du, dv, dr = self.model.accelerations(u, v, r, delta)
         return np.array([cos_psi * u - sin_psi * v + cn, sin_psi * u + cos_psi * v + ce, r,
-                         du, dv, dr])
+                         du + extra[0], dv + extra[1], dr + extra[2]])
+
+    def _drift_acceleration(self, x: np.ndarray, t: float) -> tuple:
+        """Return the body accelerations of the wave drift force at state x, time t."""
+        if self._waves is None or not self._waves.drift:
+            return (0.0, 0.0, 0.0)
+        return self.model.force_acceleration(
+            self._waves.drift_force(t, float(x[0]), float(x[1]), float(x[2])))
 
     def _stable_step(self, x: np.ndarray, delta: float) -> float:
         """Return the largest RK4 step (s) the local linearisation allows at state x."""
@@ -217,12 +250,13 @@ class VesselSimulator:
         rho = float(np.max(np.abs(np.linalg.eigvals(j_nu))))
         return _RK4_STABLE_STEP / rho if rho > 0.0 else math.inf
 
-    def _rk4(self, x: np.ndarray, t: float, h: float, delta: float) -> np.ndarray:
+    def _rk4(self, x: np.ndarray, t: float, h: float, delta: float,
+             extra=(0.0, 0.0, 0.0)) -> np.ndarray:
         """Return the state after one classical RK4 step of h seconds (rudder held)."""
-        k1 = self._derivative(x, t, delta)
-        k2 = self._derivative(x + 0.5 * h * k1, t + 0.5 * h, delta)
-        k3 = self._derivative(x + 0.5 * h * k2, t + 0.5 * h, delta)
-        k4 = self._derivative(x + h * k3, t + h, delta)
+        k1 = self._derivative(x, t, delta, extra)
+        k2 = self._derivative(x + 0.5 * h * k1, t + 0.5 * h, delta, extra)
+        k3 = self._derivative(x + 0.5 * h * k2, t + 0.5 * h, delta, extra)
+        k4 = self._derivative(x + h * k3, t + h, delta, extra)
         return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     def step(self, delta_command: float) -> VesselState:
@@ -259,10 +293,11 @@ class VesselSimulator:
             while True:
                 remaining = period - elapsed
                 h = min(remaining, nominal, max(stable, smallest))
+                drift = self._drift_acceleration(x, t0 + elapsed)
                 while True:
                     angle, _ = self._actuator.preview(delta_command, h)
                     try:
-                        candidate = self._rk4(x, t0 + elapsed, h, angle)
+                        candidate = self._rk4(x, t0 + elapsed, h, angle, drift)
                     except (OverflowError, ValueError):
                         candidate = None
                     if candidate is not None and np.all(np.isfinite(candidate)):
@@ -296,7 +331,8 @@ class VesselSimulator:
 
         Position and heading are the true ones; surge and sway are the velocity over
         ground in body axes (true water-relative velocity plus the current, what a GNSS/INS
-        and ``odom`` report); the rudder angle and rate are returned as applied. Noise is
+        and ``odom`` report); the rudder angle and rate are returned as applied. In waves
+        the first-order wave-frequency motion is added to pose and velocities. Noise is
         drawn for position (north, east), heading (wrapped), surge and sway speed and yaw
         rate with the standard deviations of the configuration. Six normal variates are
         drawn per call whatever the deviations, so the noise sequence depends only on the
@@ -312,6 +348,16 @@ class VesselSimulator:
         values = [s.north, s.east, s.psi,
                   s.u + cos_psi * current_north + sin_psi * current_east,
                   s.v - sin_psi * current_north + cos_psi * current_east, s.r]
+        if self._waves is not None and self._waves.first_order:
+            ground = self.ground_velocity()
+            wf = self._waves.motion(self._time, s.north, s.east, s.psi,
+                                    (float(ground[0]), float(ground[1])))
+            values[0] += wf.position[0]
+            values[1] += wf.position[1]
+            values[2] = wrap_to_pi(values[2] + wf.heading)
+            values[3] += wf.velocity[0]
+            values[4] += wf.velocity[1]
+            values[5] += wf.velocity[2]
         for i, std in enumerate(stds):
             if std > 0.0:
                 values[i] += std * float(n[i])

@@ -1,0 +1,103 @@
+"""
+Node ``state_estimator``: Kalman-filter ``odom`` into ``odom/filtered``.
+
+Each odometry message is filtered by :class:`~ship_los_mpc.core.estimator.OdometryFilter`
+(frames converted to NED / FRD and back in ``ship_los_mpc.frames``) and republished with
+the same stamp and frames, the filter's covariance in place of the sensor's. A repeated
+stamp (the lockstep simulator repeats step 0 until the first command) is not filtered
+again: its estimate is republished. A non-finite message is dropped with a throttled
+warning. The graph starts the node when ``state_estimator.enabled`` is true and remaps
+``odom`` of guidance and controller to ``odom/filtered``; the noise deviations are live.
+"""
+
+from __future__ import annotations
+
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.node import Node
+from ship_los_mpc import contract as c
+from ship_los_mpc import frames
+from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.core.estimator import OdometryFilter
+from ship_los_mpc.core.settings import EstimatorConfig
+from ship_los_mpc.nodes.common import all_finite, header, ned_of_pose, pose_msg, run_node, \
+    STREAM_QOS
+from ship_los_mpc.nodes.parameters import NodeParameters
+
+#: Order of the covariance rows of the filter in a ROS pose (x, y, z, roll, pitch, yaw)
+#: and twist covariance: NED north/east are ENU y/x.
+_POSE_INDEX = {0: 1, 1: 0, 2: 5}
+_TWIST_INDEX = {3: 0, 4: 1, 5: 5}
+
+
+class StateEstimatorNode(Node):
+    """Filter the vessel's odometry."""
+
+    node_name = c.STATE_ESTIMATOR
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(self.node_name, **kwargs)
+        try:
+            self._params = NodeParameters(self, (EstimatorConfig,),
+                                          on_change=self._apply_config)
+        except ConfigError:
+            self.destroy_node()
+            raise
+        self._applied_version = self._params.version
+        self._filter = OdometryFilter(self._params.get(EstimatorConfig))
+        self._pub = self.create_publisher(Odometry, c.ODOM_FILTERED, STREAM_QOS)
+        self.create_subscription(Odometry, c.ODOM, self._on_odom, STREAM_QOS)
+
+    @property
+    def odometry_filter(self) -> OdometryFilter:
+        """Return the core filter (used by tests and tools)."""
+        return self._filter
+
+    def _apply_config(self) -> None:
+        if self._params.version != self._applied_version:
+            self._applied_version = self._params.version
+            self._filter.configure(self._params.get(EstimatorConfig))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        twist = msg.twist.twist
+        try:
+            north, east, psi = ned_of_pose(msg.pose.pose)
+        except ValueError:
+            north = east = psi = float('nan')
+        u, v, r = frames.flu_to_frd_velocity(twist.linear.x, twist.linear.y, twist.angular.z)
+        if not all_finite(north, east, psi, u, v, r):
+            self.get_logger().warning('dropping non-finite odometry', throttle_duration_sec=5.0)
+            return
+        stamp = msg.header.stamp
+        estimate = self._filter.update(c.stamp_to_nanoseconds(stamp) / 1e9,
+                                       (north, east, psi, u, v, r))
+        self._pub.publish(self._message(msg, estimate))
+
+    def _message(self, msg: Odometry, estimate: np.ndarray) -> Odometry:
+        out = Odometry(header=header(msg.header.stamp, msg.header.frame_id or c.MAP_FRAME),
+                       child_frame_id=msg.child_frame_id or c.BASE_FRAME)
+        north, east, psi, u, v, r = (float(x) for x in estimate)
+        out.pose.pose = pose_msg(north, east, psi)
+        out.twist.twist.linear.x, out.twist.twist.linear.y, out.twist.twist.angular.z = \
+            frames.frd_to_flu_velocity(u, v, r)
+        p = self._filter.covariance
+        pose_cov = [0.0] * 36
+        twist_cov = [0.0] * 36
+        for i, ri in _POSE_INDEX.items():
+            for j, rj in _POSE_INDEX.items():
+                pose_cov[6 * ri + rj] = float(p[i, j])
+        for i, ri in _TWIST_INDEX.items():
+            for j, rj in _TWIST_INDEX.items():
+                twist_cov[6 * ri + rj] = float(p[i, j])
+        out.pose.covariance = pose_cov
+        out.twist.covariance = twist_cov
+        return out
+
+
+def main(args=None) -> None:
+    """Run the node (``ros2 run ship_los_mpc state_estimator``)."""
+    raise SystemExit(run_node(StateEstimatorNode, args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,72 @@
+"""The robustness study file and command: expansion into runs, outputs, refusals."""
+
+from pathlib import Path
+
+import pytest
+from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.tools.cli import main
+from ship_los_mpc.tools.robustness import load_study
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_shipped_study_expands_into_its_design():
+    base, cases = load_study(REPO / 'config' / 'robustness_study.yaml')
+    assert base.name == 'paper_fixed_los.yaml'
+    blocks = {}
+    for case in cases:
+        blocks.setdefault(case.block, []).append(case)
+    # 7 currents x 5 controllers; 3 sea states and 3 noise levels x 5 x 3 seeds;
+    # 12 model errors x the 4 MPC controllers; 1 combined level x 5 x 3 seeds; the 3
+    # estimator levels x 5 x 3 seeds.
+    assert {name: len(runs) for name, runs in blocks.items()} == {
+        'current': 35, 'sea state': 45, 'noise': 45, 'model error': 48, 'combined': 15,
+        'estimator': 45}
+    calm = dict(next(c for c in blocks['current'] if c.level == 'calm').overrides)
+    assert calm['vessel_simulator.current_speed'] == 0.0
+    seeded = dict(blocks['noise'][1].overrides)
+    assert seeded['vessel_simulator.noise_seed'] == seeded['vessel_simulator.wave_seed'] == 2
+    pid = dict(next(c for c in blocks['sea state'] if c.controller == 'PID+LOS').overrides)
+    assert pid['mpc_controller.mode'] == 'pid'
+    assert pid['vessel_simulator.current_speed'] == 0.05
+
+
+def test_command_runs_a_small_study_and_writes_table_and_figures(tmp_path, capsys):
+    study = {'base': str(REPO / 'config' / 'paper_fixed_los.yaml'), 'seeds': [1],
+             'nominal': {'vessel_simulator.time_limit': 8.0},
+             'controllers': {'LOS-MPC': {}, 'PID+LOS': {'mpc_controller.mode': 'pid'}},
+             'blocks': {
+                 'current': {'levels': {
+                     'calm': {'vessel_simulator.current_speed': 0.0},
+                     '0.05 m/s at 90 deg': {'vessel_simulator.current_speed': 0.05,
+                                            'vessel_simulator.current_direction': 1.5708}}},
+                 'noise': {'seeded': True, 'levels': {
+                     'low': {'vessel_simulator.noise_position_std': 0.005}}}}}
+    path = tmp_path / 'study.yaml'
+    path.write_text(yaml.safe_dump(study))
+    out = tmp_path / 'out'
+    # The route is not finished in 8 s: exit 1, outputs written all the same.
+    assert main(['robustness', str(path), '--out', str(out), '--jobs', '1']) == 1
+    rows = (out / 'runs.csv').read_text().splitlines()
+    assert len(rows) == 1 + 6 and rows[0].startswith('block,level,controller,seed')
+    summary = (out / 'summary.md').read_text()
+    assert '| 0.05 m/s at 90 deg | PID+LOS |' in summary and '0/1 |' in summary
+    for name in ('robustness_current.png', 'robustness_factors.png',
+                 'robustness_tracks_cross.png'):
+        assert (out / name).stat().st_size > 1000
+
+
+def test_unknown_controller_and_missing_base_are_refused(tmp_path):
+    path = tmp_path / 'study.yaml'
+    path.write_text(yaml.safe_dump({'base': str(REPO / 'config' / 'paper_fixed_los.yaml'),
+                                    'controllers': {'A': {}},
+                                    'blocks': {'b': {'controllers': ['B'],
+                                                     'levels': {'x': {}}}}}))
+    with pytest.raises(ConfigError, match='unknown controller'):
+        load_study(path)
+    path.write_text(yaml.safe_dump({'base': 'nowhere.yaml', 'controllers': {}, 'blocks': {}}))
+    with pytest.raises(ConfigError, match='not found'):
+        load_study(path)
+    assert main(['robustness', str(tmp_path / 'missing.yaml'), '--out',
+                 str(tmp_path / 'o')]) == 2
