@@ -63,9 +63,7 @@ import numpy as np
 from ship_los_mpc.core.angles import wrap_to_pi
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.reference import path_errors
-from ship_los_mpc.core.settings import GuidanceConfig
-
-LOS_LAWS = ('paper', 'crab', 'ilos', 'alos')
+from ship_los_mpc.core.settings import GuidanceConfig, LOS_LAWS
 
 
 class RouteError(ValueError):

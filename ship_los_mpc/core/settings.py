@@ -28,12 +28,13 @@ from dataclasses import dataclass
 import math
 
 from ship_los_mpc.core.config import ConfigError, item
-from ship_los_mpc.core.guidance import LOS_LAWS
 
 DEG = math.pi / 180.0
 
 VESSEL_MODELS = ('osv_1to50', 'osv_1to50_b', 'osv_1to50_heavy', 'mariner')
 CONTROLLER_MODES = ('los', 'non_los', 'variable_los', 'pid')
+#: Guidance laws of ``core.guidance``.
+LOS_LAWS = ('paper', 'crab', 'ilos', 'alos')
 
 
 @dataclass(frozen=True)
