@@ -64,14 +64,14 @@ class OdometryFilter:
 
     def reset(self) -> None:
         """Forget the estimate; the next measurement initialises the filter."""
-        self._x: np.ndarray | None = None
+        self._x = np.zeros(6)
         self._p = np.zeros((6, 6))
         self._time: float | None = None
 
     @property
     def state(self) -> np.ndarray | None:
         """Return the estimate [north, east, psi, u, v, r] (a copy), None before any."""
-        return None if self._x is None else self._x.copy()
+        return None if self._time is None else self._x.copy()
 
     @property
     def covariance(self) -> np.ndarray:
@@ -79,7 +79,7 @@ class OdometryFilter:
         return self._p.copy()
 
     def _predict(self, dt: float) -> None:
-        north, east, psi, u, v, r = self._x
+        north, east, psi, u, v, r = (float(value) for value in self._x)
         c, s = math.cos(psi), math.sin(psi)
         self._x = np.array([north + dt * (u * c - v * s), east + dt * (u * s + v * c),
                             wrap_to_pi(psi + dt * r), u, v, r])
@@ -114,27 +114,28 @@ class OdometryFilter:
 
         """
         z = np.asarray(measurement, dtype=float)
+        last = self._time
         if not np.all(np.isfinite(z)):
-            return self.state if self._x is not None else z.copy()
-        if self._x is None:
+            return self._x.copy() if last is not None else z.copy()
+        if last is None:
             self._x = z.copy()
-            self._x[2] = wrap_to_pi(self._x[2])
+            self._x[2] = wrap_to_pi(float(self._x[2]))
             self._p = self._r.copy()
             self._time = time
-            return self.state
-        if self._time is not None and time <= self._time:
-            return self.state
-        self._predict(time - self._time)
+            return self._x.copy()
+        if time <= last:
+            return self._x.copy()
+        self._predict(time - last)
         self._time = time
         innovation = z - self._x
-        innovation[2] = wrap_to_pi(innovation[2])
+        innovation[2] = wrap_to_pi(float(innovation[2]))
         gain = np.linalg.solve(self._p + self._r, self._p).T
         self._x = self._x + gain @ innovation
-        self._x[2] = wrap_to_pi(self._x[2])
+        self._x[2] = wrap_to_pi(float(self._x[2]))
         identity_minus = np.eye(6) - gain
         # Joseph form keeps P symmetric and positive definite.
         self._p = identity_minus @ self._p @ identity_minus.T + gain @ self._r @ gain.T
-        return self.state
+        return self._x.copy()
 
 
 __all__ = ['OdometryFilter']
