@@ -26,6 +26,8 @@ mpc        the MPC step on the paper route (los, variable_los) against rebuildin
            cvxpy and condensed dense active-set solvers (:mod:`.mpc_step`)
 horizon    the step for N = 10 .. 200: sparse (LosMpc) against condensed (daqp)
 offline    the offline run of the paper's scenarios, wall time per simulated second
+nmpc       the nonlinear-MPC yardstick (CasADi: IPOPT, SQP): step time against LosMpc and
+           the closed loop on the four paper scenarios (:mod:`.nmpc`)
 graph      the node graph in lockstep: wall time, real-time factor, identity with the
            offline run, where the CPU time goes (:mod:`.graph_runs`)
 latency    realtime mode: odometry message to rudder command, p50/p99
@@ -45,6 +47,7 @@ BENCHMARKS = {
     'mpc': ('ship_los_mpc.bench.mpc_step', 'bench_mpc'),
     'horizon': ('ship_los_mpc.bench.mpc_step', 'bench_horizon'),
     'offline': ('ship_los_mpc.bench.offline', 'bench_offline'),
+    'nmpc': ('ship_los_mpc.bench.nmpc', 'bench_nmpc'),
     'graph': ('ship_los_mpc.bench.graph_runs', 'bench_graph'),
     'latency': ('ship_los_mpc.bench.graph_runs', 'bench_latency'),
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),

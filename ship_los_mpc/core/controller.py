@@ -16,7 +16,9 @@
 One interface over the MPC modes and the PID autopilot.
 
 :func:`make_controller` returns the implementation the mode asks for
-(:class:`~ship_los_mpc.core.mpc.LosMpc` or :class:`~ship_los_mpc.core.pid.PidHeadingAutopilot`);
+(:class:`~ship_los_mpc.core.mpc.LosMpc`, the NMPC yardstick
+:class:`~ship_los_mpc.core.mpc.nmpc.NonlinearMpc` when ``nmpc_solver`` is set, or
+:class:`~ship_los_mpc.core.pid.PidHeadingAutopilot`);
 each accepts live changes within its own family. :class:`Controller` wraps either and also
 switches between MPC and PID at run time: the new implementation starts at the next step
 and measures its rate limit from the rudder actually applied, so the command stays
@@ -30,6 +32,7 @@ from typing import Optional
 
 from ship_los_mpc.core.control_types import ControlInput, ControlResult
 from ship_los_mpc.core.mpc import LosMpc, MPC_MODES
+from ship_los_mpc.core.mpc.nmpc import NonlinearMpc
 from ship_los_mpc.core.pid import PidHeadingAutopilot
 from ship_los_mpc.core.settings import ControllerConfig
 
@@ -57,12 +60,14 @@ def make_controller(model, config: ControllerConfig, control_period: float):
 
     Returns
     -------
-    LosMpc or PidHeadingAutopilot
+    LosMpc, NonlinearMpc or PidHeadingAutopilot
         Object with ``step(ControlInput) -> ControlResult``, ``configure(config)`` and
         ``reset()``.
 
     """
     if _family(config.mode) == 'mpc':
+        if config.nmpc_solver != 'off':
+            return NonlinearMpc(model, config, control_period)
         return LosMpc(model, config, control_period)
     return PidHeadingAutopilot(config, control_period)
 

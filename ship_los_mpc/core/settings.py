@@ -202,6 +202,10 @@ class ControllerConfig:
                               choices=('paper', 'affine'))
     discretisation: str = item('euler', '1', 'euler: forward Euler as in eq. 9; zoh: exact '
                                'zero-order hold', choices=('euler', 'zoh'))
+    nmpc_solver: str = item('off', '1', 'off: LTV-MPC (OSQP, the paper); ipopt / sqp: the '
+                            'nonlinear-MPC yardstick on the same problem, solved by CasADi '
+                            '(offline runner only; the node refuses it)',
+                            choices=('off', 'ipopt', 'sqp'))
     solver_max_iter: int = item(4000, '1', 'OSQP iteration limit', low=10, high=1000000)
     solver_eps_abs: float = item(1e-6, '1', 'OSQP absolute tolerance', low=1e-12, high=1.0)
     solver_eps_rel: float = item(1e-6, '1', 'OSQP relative tolerance', low=1e-12, high=1.0)
@@ -235,6 +239,9 @@ class ControllerConfig:
         """Check relations between items."""
         if self.l_bar_min > self.l_bar_max:
             raise ConfigError('l_bar_min', 'must not exceed l_bar_max')
+        if self.nmpc_solver != 'off' and self.mode == 'pid':
+            raise ConfigError('nmpc_solver', 'needs an MPC mode (los, non_los, '
+                              'variable_los), not pid')
 
 
 @dataclass(frozen=True)

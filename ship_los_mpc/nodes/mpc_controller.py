@@ -92,6 +92,10 @@ MAX_PATH_TEMPLATES = 8
 
 def _check_timeout(configs) -> None:
     check_controller_timing(configs[SharedConfig], configs[ControllerConfig])
+    if configs[ControllerConfig].nmpc_solver != 'off':
+        raise ConfigError('nmpc_solver', 'the NMPC yardstick runs in the offline runner '
+                          'only (ship-los-mpc simulate, bench nmpc); the node runs the '
+                          'LTV-MPC: set off')
 
 
 def path_template(count: int) -> CdrTemplate:

@@ -45,6 +45,35 @@ def _identity(n: int) -> np.ndarray:
     return identity
 
 
+def error_rates(x, u, lateral, sin=math.sin, cos=math.cos) -> tuple:
+    """
+    Return the time derivative of the path-following state (eqs. 1-2) as a tuple.
+
+    The one expression of the error model: with ``math`` functions it takes floats
+    (:func:`error_dynamics`), with ``casadi.sin``/``casadi.cos`` CasADi symbols (the NMPC
+    yardstick, :mod:`ship_los_mpc.core.mpc.nmpc`).
+
+    Parameters
+    ----------
+    x : sequence, length 4
+        State [e, psi_bar, v, r] in m, rad, m/s, rad/s (path frame / body frame).
+    u : float or casadi.SX
+        Surge speed, m/s, a measured parameter of the model.
+    lateral : sequence, length 2
+        (v_dot, r_dot) of the vessel model at (u, v, r, delta), m/s^2 and rad/s^2.
+    sin, cos : callable
+        Sine and cosine for the type of the arguments.
+
+    Returns
+    -------
+    tuple
+        (e_dot, psi_bar_dot, v_dot, r_dot) in m/s, rad/s, m/s^2, rad/s^2.
+
+    """
+    psi_bar, v, r = x[1], x[2], x[3]
+    return u * sin(psi_bar) + v * cos(psi_bar), r, lateral[0], lateral[1]
+
+
 def error_dynamics(model, x, u: float, delta: float) -> np.ndarray:
     """
     Return the time derivative of the path-following state (eqs. 1-2).
@@ -66,9 +95,9 @@ def error_dynamics(model, x, u: float, delta: float) -> np.ndarray:
         [e_dot, psi_bar_dot, v_dot, r_dot] in m/s, rad/s, m/s^2, rad/s^2.
 
     """
-    _, psi_bar, v, r = (float(value) for value in x)
-    nu_dot = model.nu_dot(np.array([u, v, r]), delta)
-    return np.array([u * math.sin(psi_bar) + v * math.cos(psi_bar), r, nu_dot[1], nu_dot[2]])
+    state = [float(value) for value in x]
+    nu_dot = model.nu_dot(np.array([u, state[2], state[3]]), delta)
+    return np.array(error_rates(state, u, nu_dot[1:]))
 
 
 def error_jacobian(model, x, u: float, delta: float) -> tuple:
@@ -198,6 +227,22 @@ class PredictionModel:
         return self.x_ref + self.x_ref_l * l_bar
 
 
+def reference_heading(config: ControllerConfig, inp: ControlInput) -> tuple:
+    """
+    Return the heading component of x_r(l_bar) = psi_ref + psi_ref_l l_bar (eq. 16).
+
+    Returns
+    -------
+    tuple of float
+        (psi_ref, psi_ref_l), rad: psi_bar_LOS - crab_angle (0 for ``non_los``) and
+        psi_bar_LOS for ``variable_los`` (else 0).
+
+    """
+    psi_ref = inp.psi_los_bar - inp.crab_angle if config.mode != 'non_los' else 0.0
+    psi_ref_l = inp.psi_los_bar if config.mode == 'variable_los' else 0.0
+    return psi_ref, psi_ref_l
+
+
 def prediction_model(model, config: ControllerConfig, control_period: float,
                      inp: ControlInput, l_bar_lin: float = 0.0,
                      disturbance: np.ndarray | None = None) -> PredictionModel:
@@ -228,8 +273,7 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
         The model of the QP of this step.
 
     """
-    psi_ref = inp.psi_los_bar - inp.crab_angle if config.mode != 'non_los' else 0.0
-    psi_ref_l = inp.psi_los_bar if config.mode == 'variable_los' else 0.0
+    psi_ref, psi_ref_l = reference_heading(config, inp)
     x0 = np.array([inp.e, inp.psi_bar, inp.v, inp.r], dtype=float)
     x_ref = np.array([0.0, psi_ref, 0.0, 0.0])
     x_ref_l = np.array([0.0, psi_ref_l, 0.0, 0.0])
@@ -259,5 +303,5 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
                            u_ref=u_ref)
 
 
-__all__ = ['PredictionModel', 'discretise', 'error_dynamics', 'error_jacobian',
-           'prediction_model']
+__all__ = ['PredictionModel', 'discretise', 'error_dynamics', 'error_jacobian', 'error_rates',
+           'prediction_model', 'reference_heading']

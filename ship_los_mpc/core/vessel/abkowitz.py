@@ -144,18 +144,38 @@ class PaperAbkowitzModel(VesselModel):
                 raise ValueError(f'{where}: guarded surge resistance is not resistive at '
                                  f'{a:.3f} m/s; adjust surge_guard')
 
-    def _forces(self, u: float, v: float, r: float, delta: float):
-        """Return the right-hand sides (surge force, sway force, yaw moment)."""
+    def lateral_accelerations(self, u, v, r, delta):
+        """
+        Return (v_dot, r_dot), the sway and yaw accelerations (eq. 1 solved for them).
+
+        Written with +, * and abs() only, so the same expression evaluates plain floats
+        (the simulator and :meth:`accelerations`) and CasADi symbols (the NMPC yardstick,
+        :mod:`ship_los_mpc.core.mpc.nmpc`): the coefficients exist once.
+
+        Parameters
+        ----------
+        u, v : float or casadi.SX
+            Surge and sway speed relative to the water, m/s, body frame (x forward,
+            y starboard).
+        r : float or casadi.SX
+            Yaw rate, rad/s, clockwise seen from above.
+        delta : float or casadi.SX
+            Rudder angle, rad; positive turns the ship to port.
+
+        Returns
+        -------
+        tuple
+            (v_dot, r_dot): m/s^2, rad/s^2, added mass included.
+
+        """
         c = self.coefficients
-        m = self.mass
         av, ar = abs(v), abs(r)
-        fx = m * v * r + self.surge_resistance(u)[0] + self.thrust
-        fy = (-m * u * r + c['Y_v'] * v + c['Y_r'] * r + c['Y_vv'] * av * v
+        fy = (-self.mass * u * r + c['Y_v'] * v + c['Y_r'] * r + c['Y_vv'] * av * v
               + c['Y_vr'] * av * r + c['Y_rv'] * ar * v + c['Y_rr'] * ar * r
               + self.Y_delta * delta)
         fn = (c['N_v'] * v + c['N_r'] * r + c['N_vv'] * av * v + c['N_vr'] * av * r
               + c['N_rv'] * ar * v + c['N_rr'] * ar * r + self.N_delta * delta)
-        return fx, fy, fn
+        return self._i22 * fy + self._i23 * fn, self._i32 * fy + self._i33 * fn
 
     def force_acceleration(self, force):
         """Return (u_dot, v_dot, r_dot) of an external (X, Y, N), see VesselModel."""
@@ -165,9 +185,9 @@ class PaperAbkowitzModel(VesselModel):
 
     def accelerations(self, u, v, r, delta):
         """Return (u_dot, v_dot, r_dot), m/s^2, m/s^2, rad/s^2 (see VesselModel)."""
-        fx, fy, fn = self._forces(u, v, r, delta)
-        return (fx / self._m11, self._i22 * fy + self._i23 * fn,
-                self._i32 * fy + self._i33 * fn)
+        fx = self.mass * v * r + self.surge_resistance(u)[0] + self.thrust
+        v_dot, r_dot = self.lateral_accelerations(u, v, r, delta)
+        return fx / self._m11, v_dot, r_dot
 
     def jacobian(self, nu, delta):
         """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""

@@ -127,6 +127,16 @@ class VesselModel(ABC):
 
         """
 
+    def lateral_accelerations(self, u, v, r, delta):
+        """
+        Return (v_dot, r_dot), the sway and yaw accelerations, m/s^2 and rad/s^2.
+
+        Arguments as for :meth:`accelerations`. A model whose expression takes CasADi
+        symbols as well as floats overrides this (the NMPC yardstick evaluates it
+        symbolically); this default takes floats only.
+        """
+        return self.accelerations(u, v, r, delta)[1:]
+
     def nu_dot(self, nu, delta: float) -> np.ndarray:
         """
         Return the body accelerations d nu / dt (:meth:`accelerations` as an array).

@@ -1,0 +1,122 @@
+"""
+Benchmark ``nmpc``: the nonlinear-MPC yardstick against the LTV-MPC of the paper.
+
+Two parts, both in this process, one after another:
+
+- step time: the states the LTV-MPC meets on the route of each study (``los``,
+  ``variable_los``) handed in order to :class:`~ship_los_mpc.core.mpc.LosMpc` and to
+  :class:`~ship_los_mpc.core.mpc.nmpc.NonlinearMpc` with IPOPT and with CasADi's SQP
+  method; p50/p99 and the ratio NMPC / LTV-MPC. The plans differ by design (another
+  prediction model): the largest difference is printed, not checked.
+- closed loop: each of the four paper scenarios run offline with the LTV-MPC and with the
+  NMPC; cross-track RMS, initial overshoot, rudder saturation time and arrival. This is
+  what the paper's successive linearisation gives up (README, "What successive
+  linearisation gives up").
+
+Needs CasADi (requirements-test.txt).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+import time
+from typing import Callable, Optional, Sequence
+
+from ship_los_mpc.bench.common import config_file, Stats, table, time_calls, us
+from ship_los_mpc.bench.mpc_step import load_study, Run, run_losmpc, STUDIES
+from ship_los_mpc.bench.offline import with_time_limit
+from ship_los_mpc.core.mpc.nmpc import NMPC_SOLVERS, NonlinearMpc
+from ship_los_mpc.core.scenario import load_scenario, PAPER_RUNS, run_offline
+
+#: Label of each solver in the tables.
+LABELS = {'off': 'LTV-MPC (OSQP)', 'ipopt': 'NMPC, IPOPT', 'sqp': 'NMPC, SQP (qrqp)'}
+
+
+def run_nmpc(study, solver: str, repeats: int) -> Run:
+    """Step the NMPC with ``solver`` through the states of the study ``repeats`` times."""
+    mpc = NonlinearMpc(study.model, replace(study.config, nmpc_solver=solver), study.period)
+    samples, results = [], []
+    for _ in range(repeats):
+        mpc.reset()
+        times, results = time_calls(mpc.step, study.inputs)
+        samples += times
+    return Run(LABELS[solver], samples, [r.inputs if r.inputs is not None else [r.delta]
+                                         for r in results], [r.l_bar for r in results], {
+        'iterations': Stats.of(r.iterations for r in results),
+        'fallbacks': sum(r.fallback != 'none' for r in results)})
+
+
+def closed_loop(files: Sequence[str], solvers: Sequence[str],
+                time_limit: Optional[float] = None) -> list:
+    """Return one row per (file, solver): metrics of the offline run and its wall time."""
+    rows = []
+    for name in files:
+        base = with_time_limit(load_scenario(config_file(name)), time_limit)
+        for solver in ('off',) + tuple(solvers):
+            scenario = replace(base, controller=replace(base.controller, nmpc_solver=solver))
+            start = time.perf_counter()
+            result = run_offline(scenario)
+            wall = time.perf_counter() - start
+            metrics = result.metrics
+            fallbacks = int((result.log['fallback'][:-1] != 'none').sum())
+            rows.append((name, LABELS[solver], metrics['cross_track_rms_m'],
+                         metrics['overshoot_initial_m'], metrics['overshoot_max_m'],
+                         metrics['rudder_saturated_s'], metrics['arrival_time_s'],
+                         fallbacks, wall))
+    return rows
+
+
+def bench_nmpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(STUDIES),
+               solvers: Sequence[str] = NMPC_SOLVERS,
+               files: Sequence[str] = tuple(name for name, _ in PAPER_RUNS),
+               limit: Optional[int] = None, repeats: int = 1) -> bool:
+    """
+    Print the NMPC benchmark; return True when every solve of it succeeded.
+
+    Parameters
+    ----------
+    out : callable
+        Receives the printed lines.
+    modes : sequence of str
+        MPC modes of the step-time part (keys of ``mpc_step.STUDIES``).
+    solvers : sequence of str
+        NMPC solvers (``ipopt``, ``sqp``).
+    files : sequence of str
+        Parameter files of the closed-loop part.
+    limit : int, optional
+        Use only the first ``limit`` steps (smoke tests); the closed loop then runs
+        ``limit`` control periods.
+    repeats : int
+        Passes over the route per contender in the step-time part.
+
+    """
+    ok = True
+    for mode in modes:
+        study = load_study(mode, limit=limit)
+        base = run_losmpc(study, repeats)
+        rows = [(base.name, us(base.stats.p50), us(base.stats.p99), 1.0, 1.0,
+                 f'{base.extra["iterations"]:.0f}', base.extra['fallbacks'], '0')]
+        for solver in solvers:
+            run = run_nmpc(study, solver, repeats)
+            ok = ok and run.extra['fallbacks'] == 0
+            rows.append((run.name, us(run.stats.p50), us(run.stats.p99),
+                         run.stats.p50 / base.stats.p50, run.stats.p99 / base.stats.p99,
+                         f'{run.extra["iterations"].p50:.0f}', run.extra['fallbacks'],
+                         f'{run.deviation(base):.1e}'))
+        out(f'\n### NMPC step against LTV-MPC, mode {mode} ({STUDIES[mode]}, N = '
+            f'{study.config.horizon}, {len(study.inputs)} states x {repeats})\n')
+        out(table(('controller', 'p50 (us)', 'p99 (us)', 'p50 / LTV-MPC', 'p99 / LTV-MPC',
+                   'iterations p50', 'fallbacks', 'max plan diff (rad)'), rows))
+    period_note = f', first {limit} steps' if limit else ''
+    time_limit = None if limit is None else limit * 0.5
+    rows = closed_loop(files, solvers, time_limit)
+    ok = ok and all(row[7] == 0 for row in rows)
+    out(f'\n### Closed loop, LTV-MPC against NMPC (paper scenarios{period_note})\n')
+    out(table(('parameter file', 'controller', 'cross-track RMS (m)', 'initial overshoot (m)',
+               'largest overshoot (m)', 'rudder saturated (s)', 'arrival (s)', 'fallbacks',
+               'wall (s)'), rows))
+    out(f'\nevery NMPC solve succeeded (no fallback): {"yes" if ok else "NO"}')
+    return ok
+
+
+__all__ = ['bench_nmpc', 'closed_loop', 'run_nmpc']

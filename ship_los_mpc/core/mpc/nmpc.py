@@ -1,0 +1,259 @@
+"""
+NonlinearMpc: the NMPC yardstick of the LTV-MPC, solved by CasADi (IPOPT or its SQP method).
+
+The same problem as :class:`~ship_los_mpc.core.mpc.LosMpc` (same cost, horizon, sampling,
+rudder angle and rate limits, LOS reference and l_bar bounds), with the nonlinear error
+model in place of its linearisation about the reference::
+
+    min  sum_{j=1..N} (x_j - x_r(l_bar))' Q (x_j - x_r(l_bar)) + R u_{j-1}^2 (+ L l_bar^2)
+    s.t. x_{j+1} = F(x_j, u_j),  x_0 measured (heading taken on the branch of x_r),
+         u_0 in bounded_step(delta_applied), |u_j| <= delta_max,
+         |u_j - u_{j-1}| <= delta_rate_max T, l_bar in bounded_step(l_bar_prev)
+
+with x = [e, psi_bar, v, r] (m, rad, m/s, rad/s), f(x, u) the error model of
+:func:`~ship_los_mpc.core.mpc.prediction.error_rates` on the vessel's own
+``lateral_accelerations`` (one expression for floats and CasADi symbols, no second copy of
+the coefficients), the surge speed u held at its measured value over the horizon as in the
+LTV-MPC, and F the forward Euler step x + T f (``discretisation: euler``, eq. 9) or one
+classical Runge-Kutta step with the rudder held (``zoh``, the nonlinear counterpart of the
+exact zero-order hold). The states are decision variables (multiple shooting: the sparse
+structure of the QP).
+
+``nmpc_solver: ipopt`` uses IPOPT (interior point, exact Hessian); ``sqp`` CasADi's
+``sqpmethod`` with its bundled active-set QP solver qrqp on the exact Hessian (in casadi
+3.8.2 the eigen-clip and regularising convexifications make the variable-LOS QP fail
+before its first iteration; near the reference the exact Hessian is positive definite).
+Both warm-start from the previous plan shifted by one step. A failed solve falls back as
+LosMpc does (shifted plan, else hold). CasADi is imported when the controller is
+built: it is a benchmark dependency (requirements-test.txt), not one of the runtime, and the
+node graph does not offer this mode (offline runner and ``bench nmpc`` only).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from ship_los_mpc.core.control_types import bounded_step, ControlInput, ControlResult
+from ship_los_mpc.core.mpc.los_mpc import admissible_plan, LosMpc
+from ship_los_mpc.core.mpc.prediction import error_rates, reference_heading
+from ship_los_mpc.core.settings import ControllerConfig
+
+#: Values of ``nmpc_solver`` that select this controller.
+NMPC_SOLVERS = ('ipopt', 'sqp')
+#: Tolerance of both NLP solvers on the KKT conditions (SI units, as the QP's are).
+NLP_TOLERANCE = 1e-8
+#: Iteration limit of the SQP method (IPOPT takes ``solver_max_iter``).
+SQP_MAX_ITER = 100
+
+
+def casadi_module():
+    """Return the ``casadi`` module, or raise ImportError saying how to install it."""
+    try:
+        import casadi
+    except ImportError as error:  # pragma: no cover - depends on the environment
+        raise ImportError('the NMPC yardstick needs CasADi: pip install -r '
+                          'requirements-test.txt (casadi is not a runtime dependency)') \
+            from error
+    return casadi
+
+
+def _solver_options(config: ControllerConfig) -> tuple:
+    """Return (CasADi plugin name, options) for ``config.nmpc_solver``."""
+    if config.nmpc_solver == 'ipopt':
+        return 'ipopt', {
+            'print_time': False, 'record_time': True, 'error_on_fail': False,
+            'ipopt': {'print_level': 0, 'sb': 'yes', 'tol': NLP_TOLERANCE,
+                      'max_iter': int(config.solver_max_iter)}}
+    if config.nmpc_solver == 'sqp':
+        return 'sqpmethod', {
+            'print_time': False, 'record_time': True, 'error_on_fail': False,
+            'print_header': False, 'print_iteration': False, 'print_status': False,
+            'qpsol': 'qrqp', 'convexify_strategy': 'none',
+            'qpsol_options': {'print_iter': False, 'print_header': False,
+                              'error_on_fail': False},
+            'tol_pr': NLP_TOLERANCE, 'tol_du': NLP_TOLERANCE, 'max_iter': SQP_MAX_ITER}
+    raise ValueError(f'NonlinearMpc needs nmpc_solver in {NMPC_SOLVERS}, got '
+                     f'{config.nmpc_solver!r}')
+
+
+class NonlinearMpc(LosMpc):
+    """
+    Nonlinear MPC on the vessel model (modes los, non_los, variable_los), CasADi-solved.
+
+    Parameters
+    ----------
+    model : VesselModel
+        Vessel model whose ``lateral_accelerations`` takes CasADi symbols (the Abkowitz
+        models of the paper's vessel do).
+    config : ControllerConfig
+        Controller configuration; ``mode`` an MPC mode, ``nmpc_solver`` ipopt or sqp.
+    control_period : float
+        Sampling time T, s: discretisation step and rate-limit interval.
+
+    """
+
+    def _build(self, config: ControllerConfig) -> None:
+        ca = casadi_module()
+        plugin, options = _solver_options(config)
+        horizon, has_l = config.horizon, config.mode == 'variable_los'
+        period = self._period
+        state, rudder, surge = ca.SX.sym('x', 4), ca.SX.sym('delta'), ca.SX.sym('u')
+        try:
+            lateral = self._model.lateral_accelerations(surge, state[2], state[3], rudder)
+            rates = ca.vertcat(*error_rates(state, surge, lateral, ca.sin, ca.cos))
+        except (TypeError, ValueError, NotImplementedError) as error:
+            raise ValueError(f'vessel model {getattr(self._model, "name", "?")!r} has no '
+                             f'symbolic lateral_accelerations for the NMPC: {error}') from None
+        flow = ca.Function('f', [state, rudder, surge], [rates])
+        if config.discretisation == 'euler':
+            next_state = state + period * rates
+        elif config.discretisation == 'zoh':
+            k1 = rates
+            k2 = flow(state + 0.5 * period * k1, rudder, surge)
+            k3 = flow(state + 0.5 * period * k2, rudder, surge)
+            k4 = flow(state + period * k3, rudder, surge)
+            next_state = state + period / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        else:
+            raise ValueError(f'unknown discretisation {config.discretisation!r}')
+        step = ca.Function('F', [state, rudder, surge], [next_state])
+
+        # Decision vector w = [x_1 .. x_N, u_0 .. u_{N-1}, (l_bar)], as the QP's z.
+        w = ca.SX.sym('w', 5 * horizon + (1 if has_l else 0))
+        # Parameters: measured state (4), surge speed, psi_ref, psi_ref_l.
+        p = ca.SX.sym('p', 7)
+        states = [p[0:4]] + [w[4 * j:4 * j + 4] for j in range(horizon)]
+        inputs = [w[4 * horizon + j] for j in range(horizon)]
+        l_bar = w[5 * horizon] if has_l else 0.0
+        reference = ca.vertcat(0.0, p[5] + p[6] * l_bar, 0.0, 0.0)
+        weights = ca.DM(list(config.q))
+        cost = config.los_weight * l_bar ** 2 if has_l else 0.0
+        dynamics, rates_rows = [], []
+        for j in range(horizon):
+            deviation = states[j + 1] - reference
+            cost = cost + ca.dot(weights, deviation ** 2) + config.r * inputs[j] ** 2
+            dynamics.append(states[j + 1] - step(states[j], inputs[j], p[4]))
+            if j >= 1:
+                rates_rows.append(inputs[j] - inputs[j - 1])
+        constraints = ca.vertcat(*dynamics, *rates_rows)
+        self._solver = ca.nlpsol('nmpc', plugin, {'x': w, 'p': p, 'f': cost,
+                                                  'g': constraints}, options)
+        self._max_step = config.delta_rate_max * period
+        n = w.shape[0]
+        self._lbx = np.full(n, -np.inf)
+        self._ubx = np.full(n, np.inf)
+        self._lbx[4 * horizon:5 * horizon] = -config.delta_max
+        self._ubx[4 * horizon:5 * horizon] = config.delta_max
+        self._lbg = np.concatenate([np.zeros(4 * horizon), np.full(horizon - 1, -self._max_step)])
+        self._ubg = np.concatenate([np.zeros(4 * horizon), np.full(horizon - 1, self._max_step)])
+        self._horizon, self._has_l = horizon, has_l
+        self._guess: Optional[np.ndarray] = None
+
+    def reset(self) -> None:
+        """Forget the previous plan, the warm start and the previous l_bar."""
+        super().reset()
+        self._guess = None
+
+    def _apply_pending(self) -> None:
+        with self._lock:
+            config, self._pending = self._pending, None
+        if config is None or config == self._config:
+            return
+        self._check_mode(config)
+        self._build(config)
+        self.reset()
+        self._config = config
+
+    def step(self, inp: ControlInput) -> ControlResult:
+        """
+        Solve the nonlinear MPC problem of this step and return the rudder command.
+
+        Parameters
+        ----------
+        inp : ControlInput
+            Measured state, LOS angle and applied rudder of this step.
+
+        Returns
+        -------
+        ControlResult
+            Command, plan (states in the path frame, rad and SI) and solver report;
+            ``solve_time`` is the NLP solver's wall time, s.
+
+        """
+        self._apply_pending()
+        config = self._config
+        horizon, has_l = self._horizon, self._has_l
+        if not inp.is_finite():
+            return self._fallback(inp, 'invalid_input', 0, 0.0, allow_plan=False)
+        psi_ref, psi_ref_l = reference_heading(config, inp)
+        # The heading on the branch of the reference (the model is 2 pi periodic in it).
+        heading = psi_ref + (inp.psi_bar - psi_ref + math.pi) % (2.0 * math.pi) - math.pi
+        x0 = np.array([inp.e, heading, inp.v, inp.r])
+        u0 = bounded_step(inp.delta_applied, -config.delta_max, config.delta_max,
+                          self._max_step)
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        lbx[4 * horizon], ubx[4 * horizon] = u0
+        l_bounds = (0.0, 0.0)
+        if has_l:
+            l_bounds = bounded_step(self._l_prev, config.l_bar_min, config.l_bar_max,
+                                    config.l_bar_rate_max)
+            lbx[5 * horizon], ubx[5 * horizon] = l_bounds
+        guess = self._initial_guess(x0, inp.delta_applied)
+        guess = np.clip(guess, lbx, ubx)
+        try:
+            solution = self._solver(x0=guess, p=np.concatenate([x0, [inp.u, psi_ref, psi_ref_l]]),
+                                    lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
+        except RuntimeError as error:
+            self._guess = None
+            return self._fallback(inp, f'solver_error: {error}', 0, 0.0)
+        try:
+            stats = self._solver.stats()
+        except RuntimeError:
+            # casadi 3.8.2 cannot report the status of an SQP whose QP failed.
+            stats = {'success': False, 'return_status': 'qp_failed'}
+        iterations = int(stats.get('iter_count', 0))
+        solve_time = float(stats.get('t_wall_total', 0.0))
+        w = np.asarray(solution['x'], dtype=float).ravel()
+        status = 'solved' if stats.get('success') else str(stats.get('return_status'))
+        if stats.get('success') and not np.isfinite(w).all():
+            status = 'non_finite_solution'
+        if status != 'solved':
+            self._guess = None
+            return self._fallback(inp, status, iterations, solve_time)
+
+        inputs = admissible_plan(w[4 * horizon:5 * horizon], u0, config.delta_max,
+                                 self._max_step, 10.0 * NLP_TOLERANCE)
+        l_bar = float(np.clip(w[5 * horizon], *l_bounds)) if has_l else 0.0
+        predicted = np.empty((horizon + 1, 4))
+        predicted[0] = (inp.e, inp.psi_bar, inp.v, inp.r)
+        predicted[1:] = w[:4 * horizon].reshape(-1, 4)
+        self._guess = w
+        self._plan = {'inputs': inputs.copy(), 'predicted': predicted.copy(), 'l_bar': l_bar}
+        self._plan_age = 0
+        self._l_prev = l_bar
+        delta = float(inputs[0])
+        self._last_delta = delta
+        return ControlResult(delta=delta, predicted=predicted, inputs=inputs, l_bar=l_bar,
+                             status=status, iterations=iterations, solve_time=solve_time,
+                             fallback='none')
+
+    def _initial_guess(self, x0: np.ndarray, delta_applied: float) -> np.ndarray:
+        """Return the previous plan shifted by one step, or the state and rudder held."""
+        horizon = self._horizon
+        previous = self._guess
+        if previous is None:
+            inputs = np.full(horizon, delta_applied)
+            guess = [np.tile(x0, horizon), inputs] + ([[self._l_prev]] if self._has_l else [])
+            return np.concatenate(guess)
+        states = previous[:4 * horizon].reshape(-1, 4)
+        inputs = previous[4 * horizon:5 * horizon]
+        shifted = [np.vstack([states[1:], states[-1:]]).ravel(),
+                   np.concatenate([inputs[1:], inputs[-1:]])]
+        if self._has_l:
+            shifted.append(previous[5 * horizon:])
+        return np.concatenate(shifted)
+
+
+__all__ = ['NLP_TOLERANCE', 'NMPC_SOLVERS', 'NonlinearMpc', 'casadi_module']
