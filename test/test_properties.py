@@ -192,7 +192,8 @@ def controller_configs(draw):
     values = {'mode': draw(st.sampled_from(CONTROLLER_MODES)),
               'horizon': draw(st.integers(1, 25))}
     for name, kind, _, spec in iter_items(ControllerConfig):
-        if name in values or name == 'stale_timeout' or draw(st.booleans()):
+        # nmpc_solver stays off: the NMPC yardstick is offline-only (test_nmpc.py).
+        if name in values or name in ('stale_timeout', 'nmpc_solver') or draw(st.booleans()):
             continue
         values[name] = draw(in_range_value(kind, spec))
     if values.get('l_bar_min', -0.5) > values.get('l_bar_max', 0.5):

@@ -32,6 +32,8 @@ graph      the node graph in lockstep: wall time, real-time factor, identity wit
            offline run, where the CPU time goes (:mod:`.graph_runs`)
 latency    realtime mode: odometry message to rudder command, p50/p99
 recorder   the MCAP recorder at 100 Hz odometry and under a rising message rate
+size       cost against size: guidance step on routes of 4 .. 100,000 waypoints, the
+           recorder's bytes and memory over a simulated hour (:mod:`.size`)
 =========  ===============================================================================
 """
 
@@ -51,6 +53,7 @@ BENCHMARKS = {
     'graph': ('ship_los_mpc.bench.graph_runs', 'bench_graph'),
     'latency': ('ship_los_mpc.bench.graph_runs', 'bench_latency'),
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),
+    'size': ('ship_los_mpc.bench.size', 'bench_size'),
 }
 
 

@@ -206,7 +206,7 @@ class LosGuidanceNode(Node):
             level=DiagnosticStatus.OK, name=c.GUIDANCE_STATUS, message=message,
             hardware_id=c.HARDWARE_ID, values=[KeyValue(key=k, value=v)
                                                for k, v in values.items()])]))
-        self._markers_pub.publish(self._markers_template.fill(stamp, (
+        self._markers_pub.publish(self._step_markers(out.segment).fill(stamp, (
             *frames.ned_to_enu_position(north, east),
             *frames.ned_to_enu_position(*out.los_point))))
 
@@ -222,27 +222,58 @@ class LosGuidanceNode(Node):
         self._path_pub.publish(path)
         self._complete_pub.publish(Bool(data=self._complete))
         self._markers_pub.publish(self._markers(stamp, None, None))
-        # The markers of a step, with the LOS line from the ship (ENU x, y: values 0, 1)
-        # to the LOS point (values 2, 3).
-        self._markers_template = CdrTemplate(self._markers(
-            PLACEHOLDER_STAMP, (placeholder(1), placeholder(0)),
-            (placeholder(3), placeholder(2))), len(route.waypoints) + 2, 4)
+        self._markers_template = None
 
-    def _markers(self, stamp, position, los_point) -> MarkerArray:
-        """Return the scene markers; the LOS line from ``position`` to ``los_point`` (NED)."""
-        # The topic is latched with depth 1, so every message carries the static part too.
+    def _step_markers(self, segment: int) -> CdrTemplate:
+        """
+        Return the serialised markers of a step on ``segment``, to fill with the LOS line.
+
+        A step's message holds the circles of the active segment's two waypoints and of
+        the next one (markers are kept by id in a viewer until replaced or deleted, and
+        the route message of :meth:`_publish_route` drew them all), then the LOS line from
+        the ship (ENU x, y: values 0, 1) to the LOS point (values 2, 3): its size does not
+        grow with the route. Rebuilt when the segment changes.
+        """
+        template = self._markers_template
+        if template is None or template[0] != segment:
+            last = self._guidance.route.waypoints.shape[0] - 1
+            window = range(segment, min(segment + 2, last) + 1)
+            markers = self._markers(PLACEHOLDER_STAMP, (placeholder(1), placeholder(0)),
+                                    (placeholder(3), placeholder(2)), window)
+            template = (segment, CdrTemplate(markers, len(markers.markers), 4))
+            self._markers_template = template
+        return template[1]
+
+    def _markers(self, stamp, position, los_point, window=None) -> MarkerArray:
+        """
+        Return scene markers: circles of acceptance, route line, LOS line.
+
+        Parameters
+        ----------
+        stamp : builtin_interfaces.msg.Time
+            Stamp of every marker.
+        position, los_point : tuple of float or None
+            Ship position and LOS point (north, east), m, NED; None deletes the LOS line.
+        window : range, optional
+            Waypoint indices whose circles to include, without the route line; None: the
+            whole route and its line (the message sent when the route is set).
+
+        """
         route = self._guidance.route
         markers = MarkerArray()
         angles = np.linspace(0.0, 2.0 * math.pi, CIRCLE_POINTS)
         radius = route.acceptance_radius
-        for i, (north, east) in enumerate(route.waypoints):
+        indices = range(route.waypoints.shape[0]) if window is None else window
+        for i in indices:
+            north, east = route.waypoints[i]
             circle = frames.ned_to_enu_points(np.column_stack(
                 (north + radius * np.cos(angles), east + radius * np.sin(angles))))
             markers.markers.append(_line_strip(stamp, 'acceptance', i, circle,
                                                ColorRGBA(r=0.2, g=0.8, b=0.2, a=0.8)))
-        markers.markers.append(_line_strip(stamp, 'route', 0,
-                                           frames.ned_to_enu_points(route.waypoints),
-                                           ColorRGBA(r=0.6, g=0.6, b=0.6, a=1.0)))
+        if window is None:
+            markers.markers.append(_line_strip(stamp, 'route', 0,
+                                               frames.ned_to_enu_points(route.waypoints),
+                                               ColorRGBA(r=0.6, g=0.6, b=0.6, a=1.0)))
         if position is not None:
             line = frames.ned_to_enu_points([position, los_point])
             markers.markers.append(_line_strip(stamp, 'los', 0, line,

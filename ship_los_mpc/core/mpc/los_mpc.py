@@ -97,7 +97,8 @@ def admissible_plan(planned: np.ndarray, first: tuple, delta_max: float, max_ste
     """
     low, high = first
     inputs = planned.tolist()
-    # _onto_interval and bounded_step written out: this loop runs N times a step. The
+    # _onto_interval and bounded_step written out, with comparisons rather than calls of
+    # min/max (this loop runs N times a step; it was a tenth of the step at N = 10). The
     # interval is never empty, each value being within the limits.
     for j, value in enumerate(inputs):
         if value >= high - tolerance:
@@ -105,8 +106,12 @@ def admissible_plan(planned: np.ndarray, first: tuple, delta_max: float, max_ste
         elif value <= low + tolerance:
             value = low
         inputs[j] = value
-        low = max(-delta_max, value - max_step)
-        high = min(delta_max, value + max_step)
+        low = value - max_step
+        if low < -delta_max:
+            low = -delta_max
+        high = value + max_step
+        if high > delta_max:
+            high = delta_max
     return np.array(inputs)
 
 
@@ -347,7 +352,7 @@ class LosMpc:
         # The states of the plan are deviations from the reference of its step; only the
         # heading component of x_r moves between steps.
         headings = z[layout.headings]
-        headings += psi_ref_prev - float(pm.reference(l_guess)[1])
+        headings += psi_ref_prev - (float(pm.x_ref[1]) + float(pm.x_ref_l[1]) * l_guess)
         _wrap_in_place(headings)
         self._solver.warm_start(z, y_prev[layout.warm_y])
 

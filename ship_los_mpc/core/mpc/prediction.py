@@ -107,7 +107,8 @@ def error_jacobian(model, x, u: float, delta: float) -> tuple:
     Parameters
     ----------
     model : VesselModel
-        Provides ``jacobian(nu, delta) -> (d nu_dot / d nu, d nu_dot / d delta)``.
+        Provides ``jacobian(nu, delta) -> (d nu_dot / d nu, d nu_dot / d delta)`` (or
+        ``lateral_jacobian(u, v, r, delta)``, see :func:`_jacobian_entries`).
     x : array_like, shape (4,)
         State [e, psi_bar, v, r] in m, rad, m/s, rad/s.
     u : float
@@ -123,19 +124,32 @@ def error_jacobian(model, x, u: float, delta: float) -> tuple:
         d x_dot / d delta, SI units per rad.
 
     """
+    a01, a02, a_vv, a_vr, a_rv, a_rr, b_v, b_r = _jacobian_entries(model, x, u, delta)
+    a_c = np.array([[0.0, a01, a02, 0.0],
+                    [0.0, 0.0, 0.0, 1.0],
+                    [0.0, 0.0, a_vv, a_vr],
+                    [0.0, 0.0, a_rv, a_rr]])
+    return a_c, np.array([0.0, 0.0, b_v, b_r])
+
+
+def _jacobian_entries(model, x, u: float, delta: float) -> tuple:
+    """
+    Return the entries of :func:`error_jacobian` that are not structurally 0 or 1, as floats.
+
+    (d e_dot/d psi_bar, d e_dot/d v, then the model's sway-yaw block d(v_dot, r_dot)/d(v, r)
+    row by row and d(v_dot, r_dot)/d delta), SI units. The model's ``lateral_jacobian``
+    gives the block in plain floats where it has one (VesselModel does), else it is read
+    off ``jacobian``.
+    """
     psi_bar, v, r = float(x[1]), float(x[2]), float(x[3])
-    j_nu, j_delta = model.jacobian(np.array([u, v, r]), delta)
-    j_nu = np.asarray(j_nu, dtype=float)
-    j_delta = np.asarray(j_delta, dtype=float)
+    lateral = getattr(model, 'lateral_jacobian', None)
+    if lateral is not None:
+        block = lateral(u, v, r, delta)
+    else:
+        j_nu, j_delta = model.jacobian(np.array([u, v, r]), delta)
+        block = (j_nu[1][1], j_nu[1][2], j_nu[2][1], j_nu[2][2], j_delta[1], j_delta[2])
     cos_psi = math.cos(psi_bar)
-    a_c = np.zeros((4, 4))
-    a_c[0, 1] = u * cos_psi - v * math.sin(psi_bar)
-    a_c[0, 2] = cos_psi
-    a_c[1, 3] = 1.0
-    a_c[2:, 2:] = j_nu[1:, 1:]
-    b_c = np.zeros(4)
-    b_c[2:] = j_delta[1:]
-    return a_c, b_c
+    return (u * cos_psi - v * math.sin(psi_bar), cos_psi, *(float(b) for b in block))
 
 
 def discretise(a_c: np.ndarray, b_c: np.ndarray, period: float, method: str) -> tuple:
@@ -278,6 +292,21 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
     x_ref = np.array([0.0, psi_ref, 0.0, 0.0])
     x_ref_l = np.array([0.0, psi_ref_l, 0.0, 0.0])
     x_lin = (0.0, psi_ref + psi_ref_l * l_bar_lin, 0.0, 0.0)
+    if config.discretisation == 'euler' and config.linearisation == 'paper':
+        # The paper's case, once a step in the controller: A_d = I + T A_c and B_d = T B_c
+        # written out from the Jacobian's entries (what discretise computes, bit for bit,
+        # without the 4 x 4 temporaries).
+        a01, a02, a_vv, a_vr, a_rv, a_rr, b_v, b_r = _jacobian_entries(model, x_lin, inp.u,
+                                                                        0.0)
+        t = control_period
+        a_d = np.array([[1.0, t * a01, t * a02, 0.0],
+                        [0.0, 1.0, 0.0, t],
+                        [0.0, 0.0, 1.0 + t * a_vv, t * a_vr],
+                        [0.0, 0.0, t * a_rv, 1.0 + t * a_rr]])
+        b_d = np.array([0.0, 0.0, t * b_v, t * b_r])
+        zero = np.zeros(4)
+        return PredictionModel(a_d=a_d, b_d=b_d, g=zero, h=zero.copy(), x_ref=x_ref,
+                               x_ref_l=x_ref_l, x0=x0)
     a_c, b_c = error_jacobian(model, x_lin, inp.u, 0.0)
     a_d, b_d, g_d = discretise(a_c, b_c, control_period, config.discretisation)
     if config.linearisation == 'affine':

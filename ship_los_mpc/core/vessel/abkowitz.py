@@ -189,20 +189,43 @@ class PaperAbkowitzModel(VesselModel):
         v_dot, r_dot = self.lateral_accelerations(u, v, r, delta)
         return fx / self._m11, v_dot, r_dot
 
-    def jacobian(self, nu, delta):
-        """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""
-        u, v, r = (float(x) for x in nu)
+    def _lateral_force_derivatives(self, u: float, v: float, r: float) -> tuple:
+        """Return d(fy, fn)/d(v, r) as floats: (dfy/dv, dfy/dr, dfn/dv, dfn/dr), SI."""
         c = self.coefficients
-        m = self.mass
         av, ar = abs(v), abs(r)
         sv = math.copysign(1.0, v) if v != 0.0 else 0.0
         sr = math.copysign(1.0, r) if r != 0.0 else 0.0
         # d(|v| v)/dv = 2|v|, d(|v| r)/dv = sign(v) r, d(|r| v)/dr = sign(r) v.
         dfy_dv = (c['Y_v'] + 2.0 * c['Y_vv'] * av + c['Y_vr'] * sv * r + c['Y_rv'] * ar)
-        dfy_dr = (-m * u + c['Y_r'] + c['Y_vr'] * av + c['Y_rv'] * sr * v
+        dfy_dr = (-self.mass * u + c['Y_r'] + c['Y_vr'] * av + c['Y_rv'] * sr * v
                   + 2.0 * c['Y_rr'] * ar)
         dfn_dv = (c['N_v'] + 2.0 * c['N_vv'] * av + c['N_vr'] * sv * r + c['N_rv'] * ar)
         dfn_dr = c['N_r'] + c['N_vr'] * av + c['N_rv'] * sr * v + 2.0 * c['N_rr'] * ar
+        return dfy_dv, dfy_dr, dfn_dv, dfn_dr
+
+    def lateral_jacobian(self, u, v, r, delta):
+        """
+        Return the sway-yaw block of :meth:`jacobian` in plain floats (the MPC's fast path).
+
+        Returns
+        -------
+        tuple of float
+            (d v_dot/dv, d v_dot/dr, d r_dot/dv, d r_dot/dr, d v_dot/d delta,
+            d r_dot/d delta), SI units (per rad for the rudder).
+
+        """
+        dfy_dv, dfy_dr, dfn_dv, dfn_dr = self._lateral_force_derivatives(u, v, r)
+        i22, i23, i32, i33 = self._i22, self._i23, self._i32, self._i33
+        return (i22 * dfy_dv + i23 * dfn_dv, i22 * dfy_dr + i23 * dfn_dr,
+                i32 * dfy_dv + i33 * dfn_dv, i32 * dfy_dr + i33 * dfn_dr,
+                i22 * self.Y_delta + i23 * self.N_delta,
+                i32 * self.Y_delta + i33 * self.N_delta)
+
+    def jacobian(self, nu, delta):
+        """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""
+        u, v, r = (float(x) for x in nu)
+        m = self.mass
+        dfy_dv, dfy_dr, dfn_dv, dfn_dr = self._lateral_force_derivatives(u, v, r)
         forces = np.array([
             [self.surge_resistance(u)[1], m * r, m * v],
             [-m * r, dfy_dv, dfy_dr],

@@ -179,6 +179,26 @@ class VesselModel(ABC):
 
         """
 
+    def lateral_jacobian(self, u: float, v: float, r: float,
+                         delta: float) -> tuple[float, float, float, float, float, float]:
+        """
+        Return the sway-yaw block of :meth:`jacobian` as six floats.
+
+        Arguments as for :meth:`accelerations`. This default reads them off
+        :meth:`jacobian`; a model may override it with a plain-float version (the MPC
+        calls it once a step).
+
+        Returns
+        -------
+        tuple of float
+            (d v_dot/dv, d v_dot/dr, d r_dot/dv, d r_dot/dr, d v_dot/d delta,
+            d r_dot/d delta), SI units (per rad for the rudder).
+
+        """
+        j_nu, j_delta = self.jacobian(np.array([u, v, r]), delta)
+        return (float(j_nu[1, 1]), float(j_nu[1, 2]), float(j_nu[2, 1]), float(j_nu[2, 2]),
+                float(j_delta[1]), float(j_delta[2]))
+
     def __repr__(self) -> str:
         return (f'{type(self).__name__}(name={self.name!r}, length={self.length}, '
                 f'nominal_speed={self.nominal_speed})')
