@@ -273,5 +273,8 @@ def test_guidance_publishes_the_messages_it_built_field_by_field(ros, tmp_path):
         assert_same(segment[-1], pose_stamped(stamp, origin[0], origin[1], out.psi_path))
         assert_same(los[-1], pose_stamped(stamp, out.los_point[0], out.los_point[1],
                                           out.psi_ref))
-        assert_same(markers[-1], node._markers(stamp, (north, east), out.los_point))
+        # A step's markers: the circles of the active segment's window and the LOS line.
+        assert_same(markers[-1], node._markers(stamp, (north, east), out.los_point,
+                                               node.window(out.segment)))
+        assert len(deserialize_message(markers[-1], MarkerArray).markers) <= 4
         assert seconds(diagnostics[-1].header.stamp) == seconds(stamp)

@@ -32,6 +32,8 @@ graph      the node graph in lockstep: wall time, real-time factor, identity wit
            offline run, where the CPU time goes (:mod:`.graph_runs`)
 latency    realtime mode: odometry message to rudder command, p50/p99
 recorder   the MCAP recorder at 100 Hz odometry and under a rising message rate
+startup    each node process before its first callback: imports (heavy modules named),
+           rclpy.init, node construction (:mod:`.startup`)
 size       cost against size: guidance step on routes of 4 .. 100,000 waypoints, the
            recorder's bytes and memory over a simulated hour (:mod:`.size`)
 =========  ===============================================================================
@@ -54,6 +56,7 @@ BENCHMARKS = {
     'latency': ('ship_los_mpc.bench.graph_runs', 'bench_latency'),
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),
     'size': ('ship_los_mpc.bench.size', 'bench_size'),
+    'startup': ('ship_los_mpc.bench.startup', 'bench_startup'),
 }
 
 

@@ -236,13 +236,16 @@ class LosGuidanceNode(Node):
         """
         template = self._markers_template
         if template is None or template[0] != segment:
-            last = self._guidance.route.waypoints.shape[0] - 1
-            window = range(segment, min(segment + 2, last) + 1)
             markers = self._markers(PLACEHOLDER_STAMP, (placeholder(1), placeholder(0)),
-                                    (placeholder(3), placeholder(2)), window)
+                                    (placeholder(3), placeholder(2)), self.window(segment))
             template = (segment, CdrTemplate(markers, len(markers.markers), 4))
             self._markers_template = template
         return template[1]
+
+    def window(self, segment: int) -> range:
+        """Return the waypoints whose circles a step on ``segment`` carries (at most 3)."""
+        last = self._guidance.route.waypoints.shape[0] - 1
+        return range(segment, min(segment + 2, last) + 1)
 
     def _markers(self, stamp, position, los_point, window=None) -> MarkerArray:
         """

@@ -396,6 +396,10 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         refused output file, 2 for a refused parameter.
 
     """
+    # Not the events executor of the other nodes: in rclpy 7.1.6 it fails on subscriptions
+    # whose callback takes the message info ("SystemError: null argument to internal
+    # routine"), and the recorder logs each message at its received_timestamp and counts
+    # publication_sequence_number gaps from that info.
     return run_node(McapRecorder, args, exit_codes={RecordingError: EXIT_WRITE_ERROR},
                     finish=McapRecorder.finish,
                     executor=lambda context: SingleThreadedExecutor(context=context))

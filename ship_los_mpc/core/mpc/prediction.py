@@ -25,7 +25,6 @@ import functools
 import math
 
 import numpy as np
-import scipy.linalg
 
 from ship_los_mpc.core.control_types import ControlInput
 from ship_los_mpc.core.disturbance import steady_target
@@ -182,6 +181,9 @@ def discretise(a_c: np.ndarray, b_c: np.ndarray, period: float, method: str) -> 
         identity = _identity(n)
         return identity + period * a_c, period * b_c, period * identity
     if method == 'zoh':
+        # Imported here: scipy.linalg costs the controller node 0.2 s of start-up, and the
+        # paper's files discretise with Euler.
+        import scipy.linalg
         # One exponential of the augmented matrix gives exp(A T) and its integral.
         augmented = np.zeros((2 * n + 1, 2 * n + 1))
         augmented[:n, :n] = a_c
@@ -296,8 +298,8 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
         # The paper's case, once a step in the controller: A_d = I + T A_c and B_d = T B_c
         # written out from the Jacobian's entries (what discretise computes, bit for bit,
         # without the 4 x 4 temporaries).
-        a01, a02, a_vv, a_vr, a_rv, a_rr, b_v, b_r = _jacobian_entries(model, x_lin, inp.u,
-                                                                        0.0)
+        entries = _jacobian_entries(model, x_lin, inp.u, 0.0)
+        a01, a02, a_vv, a_vr, a_rv, a_rr, b_v, b_r = entries
         t = control_period
         a_d = np.array([[1.0, t * a01, t * a02, 0.0],
                         [0.0, 1.0, 0.0, t],
