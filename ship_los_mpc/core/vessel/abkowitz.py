@@ -225,18 +225,18 @@ class PaperAbkowitzModel(VesselModel):
         """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""
         u, v, r = (float(x) for x in nu)
         m = self.mass
-        dfy_dv, dfy_dr, dfn_dv, dfn_dr = self._lateral_force_derivatives(u, v, r)
-        forces = np.array([
-            [self.surge_resistance(u)[1], m * r, m * v],
-            [-m * r, dfy_dv, dfy_dr],
-            [0.0, dfn_dv, dfn_dr],
+        a_vv, a_vr, a_rv, a_rr, b_v, b_r = self.lateral_jacobian(u, v, r, delta)
+        # The inverse mass matrix times d(forces)/d nu, written out: the sway force's
+        # -m u r is the only lateral term in u, the surge force m v r + X(u) the only one
+        # of the surge row (a numpy product of the 3 x 3 matrices cost twice as long).
+        inverse_m11 = 1.0 / self._m11
+        j_nu = np.array([
+            [inverse_m11 * self.surge_resistance(u)[1], inverse_m11 * (m * r),
+             inverse_m11 * (m * v)],
+            [self._i22 * (-m * r), a_vv, a_vr],
+            [self._i32 * (-m * r), a_rv, a_rr],
         ])
-        inverse = np.array([[1.0 / self._m11, 0.0, 0.0],
-                            [0.0, self._i22, self._i23],
-                            [0.0, self._i32, self._i33]])
-        j_nu = inverse @ forces
-        j_delta = inverse @ np.array([0.0, self.Y_delta, self.N_delta])
-        return j_nu, j_delta
+        return j_nu, np.array([0.0, b_v, b_r])
 
 
 __all__ = ['PaperAbkowitzModel']

@@ -123,7 +123,7 @@ class VesselSimulator:
         self._actuator = RudderActuator(config.rudder_max_angle, config.rudder_max_rate)
         self._rng = np.random.default_rng(config.noise_seed)
         self._time = 0.0
-        self._x = np.zeros(6)
+        self._x = (0.0,) * 6
         self._state = self.initial_state()
         self.reset()
 
@@ -177,8 +177,8 @@ class VesselSimulator:
         self._rng = np.random.default_rng(c.noise_seed)
         self._waves = self._wave_field(c)
         self._time = 0.0
-        self._x = np.array([state.north, state.east, wrap_to_pi(state.psi), state.u,
-                            state.v, state.r], dtype=float)
+        self._x = tuple(float(value) for value in (
+            state.north, state.east, wrap_to_pi(state.psi), state.u, state.v, state.r))
         self._state = replace(state, psi=wrap_to_pi(state.psi), delta=self._actuator.angle,
                               delta_rate=0.0)
         return self._state
@@ -219,23 +219,23 @@ class VesselSimulator:
         return (np.array([cos_psi * s.u - sin_psi * s.v, sin_psi * s.u + cos_psi * s.v])
                 + self.current_velocity())
 
-    def _derivative(self, x, t: float, delta: float, extra=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def _derivative(self, x: tuple, t: float, delta: float, extra=(0.0, 0.0, 0.0)) -> tuple:
         """Return d/dt of (north, east, psi, u_r, v_r, r) at time t, s (plus ``extra``)."""
         _, _, psi, u, v, r = x
         cn, ce = self._current(t)
         cos_psi, sin_psi = math.cos(psi), math.sin(psi)
         du, dv, dr = self.model.accelerations(u, v, r, delta)
-        return np.array([cos_psi * u - sin_psi * v + cn, sin_psi * u + cos_psi * v + ce, r,
-                         du + extra[0], dv + extra[1], dr + extra[2]])
+        return (cos_psi * u - sin_psi * v + cn, sin_psi * u + cos_psi * v + ce, r,
+                du + extra[0], dv + extra[1], dr + extra[2])
 
-    def _drift_acceleration(self, x: np.ndarray, t: float) -> tuple:
+    def _drift_acceleration(self, x: tuple, t: float) -> tuple:
         """Return the body accelerations of the wave drift force at state x, time t."""
         if self._waves is None or not self._waves.drift:
             return (0.0, 0.0, 0.0)
         return self.model.force_acceleration(
             self._waves.drift_force(t, float(x[0]), float(x[1]), float(x[2])))
 
-    def _stable_step(self, x: np.ndarray, delta: float) -> float:
+    def _stable_step(self, x: tuple, delta: float) -> float:
         """Return the largest RK4 step (s) the local linearisation allows at state x."""
         j_nu, _ = self.model.jacobian(x[3:], delta)
         # Kinematics add only a bounded rotation; the stiffness is in the hydrodynamics.
@@ -250,14 +250,25 @@ class VesselSimulator:
         rho = float(np.max(np.abs(np.linalg.eigvals(j_nu))))
         return _RK4_STABLE_STEP / rho if rho > 0.0 else math.inf
 
-    def _rk4(self, x: np.ndarray, t: float, h: float, delta: float,
-             extra=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """Return the state after one classical RK4 step of h seconds (rudder held)."""
+    def _rk4(self, x: tuple, t: float, h: float, delta: float,
+             extra=(0.0, 0.0, 0.0)) -> tuple:
+        """
+        Return the state after one classical RK4 step of h seconds (rudder held).
+
+        The state is a tuple of six floats: for a 6-vector, numpy's per-call overhead made
+        this three times slower (the simulator's sub-steps are the lockstep graph's
+        critical path). The operations are those of the vector form, in the same order.
+        """
+        half = 0.5 * h
         k1 = self._derivative(x, t, delta, extra)
-        k2 = self._derivative(x + 0.5 * h * k1, t + 0.5 * h, delta, extra)
-        k3 = self._derivative(x + 0.5 * h * k2, t + 0.5 * h, delta, extra)
-        k4 = self._derivative(x + h * k3, t + h, delta, extra)
-        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        k2 = self._derivative(tuple(a + half * b for a, b in zip(x, k1)), t + half, delta,
+                              extra)
+        k3 = self._derivative(tuple(a + half * b for a, b in zip(x, k2)), t + half, delta,
+                              extra)
+        k4 = self._derivative(tuple(a + h * b for a, b in zip(x, k3)), t + h, delta, extra)
+        sixth = h / 6.0
+        return tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                     for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
 
     def step(self, delta_command: float) -> VesselState:
         """
@@ -300,7 +311,7 @@ class VesselSimulator:
                         candidate = self._rk4(x, t0 + elapsed, h, angle, drift)
                     except (OverflowError, ValueError):
                         candidate = None
-                    if candidate is not None and np.all(np.isfinite(candidate)):
+                    if candidate is not None and all(map(math.isfinite, candidate)):
                         # Reject a step across which the stiffness grew past the bound.
                         stable = self._stable_step(candidate, angle)
                         if h <= max(stable, smallest):
@@ -316,7 +327,7 @@ class VesselSimulator:
                 elapsed += h
                 if h >= remaining * (1.0 - 1e-9):
                     break
-        x[2] = wrap_to_pi(x[2])
+        x = (x[0], x[1], float(wrap_to_pi(x[2])), x[3], x[4], x[5])
         self._x = x
         self._time = t0 + period
         self._state = VesselState(north=float(x[0]), east=float(x[1]), psi=float(x[2]),
