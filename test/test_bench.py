@@ -166,3 +166,35 @@ def test_recorder_benchmark_keeps_every_step(ros_domain):
     odom = table_rows(text, '/odom')
     assert len(odom) == 1 and int(odom[0][1]) >= 100
     assert 'highest sustained rate without loss' in text
+
+
+def test_nmpc_benchmark_prints_step_ratio_and_closed_loop():
+    pytest.importorskip('casadi', reason='bench nmpc needs casadi (requirements-test.txt)')
+    from ship_los_mpc.bench.nmpc import bench_nmpc
+    out, lines = collect()
+    assert bench_nmpc(out, modes=('los',), solvers=('sqp',), files=('paper_fixed_los.yaml',),
+                      limit=4)
+    text = '\n'.join(lines)
+    (nmpc,) = table_rows(text, 'NMPC, SQP')[:1]
+    assert float(nmpc[3]) > 0.0  # step-time ratio NMPC / LTV-MPC
+    closed = table_rows(text, 'paper_fixed_los.yaml')
+    assert [cells[1] for cells in closed] == ['LTV-MPC (OSQP)', 'NMPC, SQP (qrqp)']
+    assert all(cells[7] == '0' for cells in closed)  # no fallback
+
+
+def test_size_benchmark_times_guidance_on_each_route():
+    from ship_los_mpc.bench.size import bench_size
+    out, lines = collect()
+    assert bench_size(out, sizes=(4, 1000), simulated=0.0, steps=50)
+    rows = table_rows('\n'.join(lines), '')
+    sizes = [int(cells[0]) for cells in rows if re.fullmatch(r'\d+', cells[0])]
+    assert sizes == [4, 1000]
+
+
+@pytest.mark.ros
+def test_startup_benchmark_probes_a_node(ros_domain):
+    from ship_los_mpc.bench.startup import bench_startup
+    out, lines = collect()
+    assert bench_startup(out, nodes=('los_guidance',), repeats=1)
+    (row,) = table_rows('\n'.join(lines), 'los_guidance')
+    assert int(row[3]) > 100 and row[4] == 'none'  # modules loaded; no scipy/matplotlib
