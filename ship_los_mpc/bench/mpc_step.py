@@ -24,6 +24,9 @@ input sequence must agree with LosMpc's within :data:`AGREEMENT`.
 ``bench horizon``: the same for N = 10 .. 200 with the sparse formulation (LosMpc) against
 the condensed dense one (daqp), on the ``los`` study.
 
+The contenders are timed interleaved, state by state (:func:`run_interleaved`), so that the
+ratios hold on a loaded machine.
+
 A contender gets what LosMpc had at that step: the same ControlInput and the l_bar of
 LosMpc's previous step (the variable-LOS bounds and linearisation point depend on it).
 """
@@ -31,6 +34,7 @@ LosMpc's previous step (the variable-LOS bounds and linearisation point depend o
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+import time
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -156,6 +160,61 @@ def run_contender(factory: Callable, study: Study, repeats: int) -> Run:
     return Run(contender.name, samples, [r[0] for r in results], [r[1] for r in results], {})
 
 
+def run_interleaved(study: Study, factories: Sequence[tuple], repeats: int) -> list:
+    """
+    Step LosMpc and each contender through the study state by state, interleaved.
+
+    Each state is solved by every contender in turn (the order rotating from state to
+    state), so a change of the machine's load hits all of them alike: on a shared machine
+    the ratios stay meaningful where one contender after the other would not. Each
+    contender still sees the states in the route's order (warm starts are unchanged).
+
+    Parameters
+    ----------
+    study : Study
+        States and configuration.
+    factories : sequence of (name, callable)
+        Contenders: ``factory(model, config, period)`` with ``solve(inp, l_prev)``.
+    repeats : int
+        Passes over the route (LosMpc reset in between).
+
+    Returns
+    -------
+    list of Run
+        LosMpc's run first, then one per contender.
+
+    """
+    mpc = LosMpc(study.model, study.config, study.period)
+    contenders = [factory(study.model, study.config, study.period)
+                  for _, factory in factories]
+    calls = [mpc.step] + [contender.solve for contender in contenders]
+    arguments = [lambda k: (study.inputs[k],)] + [
+        lambda k: (study.inputs[k], study.l_prev[k])] * len(contenders)
+    samples = [[] for _ in calls]
+    results = [[] for _ in calls]
+    clock = time.perf_counter
+    for _ in range(repeats):
+        mpc.reset()
+        results = [[] for _ in calls]
+        for k in range(len(study.inputs)):
+            for i in [(k + j) % len(calls) for j in range(len(calls))]:
+                args = arguments[i](k)
+                start = clock()
+                result = calls[i](*args)
+                samples[i].append(clock() - start)
+                results[i].append(result)
+    base = results[0]
+    runs = [Run('LosMpc (sparse, fixed pattern, warm start)', samples[0],
+                [r.inputs for r in base], [r.l_bar for r in base], {
+                    'osqp_run_time': Stats.of(r.solve_time for r in base),
+                    'iterations': float(np.median([r.iterations for r in base])),
+                    'fallbacks': sum(r.fallback != 'none' for r in base)})]
+    for contender, times, answers in zip(contenders, samples[1:], results[1:]):
+        runs.append(Run(contender.name, times, [a[0] for a in answers],
+                        [a[1] for a in answers], {}))
+    return runs
+
+
 def compare(runs: Sequence[Run]) -> tuple[str, bool]:
     """Return the table of runs against the first one and whether all agree."""
     base = runs[0]
@@ -194,8 +253,8 @@ def bench_mpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(S
     agree = True
     for mode in modes:
         study = load_study(mode, limit=limit)
-        runs = [run_losmpc(study, repeats)]
-        runs += [run_contender(CONTENDERS[name], study, repeats) for name in contenders]
+        runs = run_interleaved(study, [(name, CONTENDERS[name]) for name in contenders],
+                               repeats)
         text, ok = compare(runs)
         agree = agree and ok
         extra = runs[0].extra
@@ -229,8 +288,8 @@ def bench_horizon(out: Callable[[str], None] = print, horizons: Sequence[int] = 
     rows, agree = [], True
     for horizon in horizons:
         study = load_study('los', horizon, limit)
-        sparse_run = run_losmpc(study, repeats)
-        dense_run = run_contender(CONTENDERS['daqp'], study, repeats)
+        sparse_run, dense_run = run_interleaved(study, [('daqp', CONTENDERS['daqp'])],
+                                                repeats)
         deviation = dense_run.deviation(sparse_run)
         agree = agree and deviation <= AGREEMENT
         s, d = sparse_run.stats, dense_run.stats

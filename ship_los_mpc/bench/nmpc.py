@@ -19,11 +19,14 @@ Needs CasADi (requirements-test.txt).
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 import time
 from typing import Callable, Optional, Sequence
 
-from ship_los_mpc.bench.common import config_file, Stats, table, time_calls, us
-from ship_los_mpc.bench.mpc_step import load_study, Run, run_losmpc, STUDIES
+import numpy as np
+
+from ship_los_mpc.bench.common import config_file, table, us
+from ship_los_mpc.bench.mpc_step import load_study, run_interleaved, STUDIES
 from ship_los_mpc.bench.offline import with_time_limit
 from ship_los_mpc.core.mpc.nmpc import NMPC_SOLVERS, NonlinearMpc
 from ship_los_mpc.core.scenario import load_scenario, PAPER_RUNS, run_offline
@@ -32,18 +35,22 @@ from ship_los_mpc.core.scenario import load_scenario, PAPER_RUNS, run_offline
 LABELS = {'off': 'LTV-MPC (OSQP)', 'ipopt': 'NMPC, IPOPT', 'sqp': 'NMPC, SQP (qrqp)'}
 
 
-def run_nmpc(study, solver: str, repeats: int) -> Run:
-    """Step the NMPC with ``solver`` through the states of the study ``repeats`` times."""
-    mpc = NonlinearMpc(study.model, replace(study.config, nmpc_solver=solver), study.period)
-    samples, results = [], []
-    for _ in range(repeats):
-        mpc.reset()
-        times, results = time_calls(mpc.step, study.inputs)
-        samples += times
-    return Run(LABELS[solver], samples, [r.inputs if r.inputs is not None else [r.delta]
-                                         for r in results], [r.l_bar for r in results], {
-        'iterations': Stats.of(r.iterations for r in results),
-        'fallbacks': sum(r.fallback != 'none' for r in results)})
+class NmpcContender:
+    """The NMPC as a contender of :func:`~ship_los_mpc.bench.mpc_step.run_interleaved`."""
+
+    def __init__(self, model, config, period: float, solver: str) -> None:
+        self.name = LABELS[solver]
+        self.mpc = NonlinearMpc(model, replace(config, nmpc_solver=solver), period)
+        self.fallbacks = 0
+        self.iterations: list = []
+
+    def solve(self, inp, l_prev: float) -> tuple:
+        """Step the NMPC (its own l_bar, not ``l_prev``); return (inputs, l_bar)."""
+        result = self.mpc.step(inp)
+        self.fallbacks += result.fallback != 'none'
+        self.iterations.append(result.iterations)
+        inputs = result.inputs if result.inputs is not None else np.array([result.delta])
+        return inputs, result.l_bar
 
 
 def closed_loop(files: Sequence[str], solvers: Sequence[str],
@@ -69,7 +76,7 @@ def closed_loop(files: Sequence[str], solvers: Sequence[str],
 def bench_nmpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(STUDIES),
                solvers: Sequence[str] = NMPC_SOLVERS,
                files: Sequence[str] = tuple(name for name, _ in PAPER_RUNS),
-               limit: Optional[int] = None, repeats: int = 1) -> bool:
+               limit: Optional[int] = None) -> bool:
     """
     Print the NMPC benchmark; return True when every solve of it succeeded.
 
@@ -86,25 +93,30 @@ def bench_nmpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(
     limit : int, optional
         Use only the first ``limit`` steps (smoke tests); the closed loop then runs
         ``limit`` control periods.
-    repeats : int
-        Passes over the route per contender in the step-time part.
 
     """
     ok = True
     for mode in modes:
         study = load_study(mode, limit=limit)
-        base = run_losmpc(study, repeats)
+        contenders = {}
+
+        def factory(model, config, period, solver):
+            contenders[solver] = NmpcContender(model, config, period, solver)
+            return contenders[solver]
+        runs = run_interleaved(study, [(solver, partial(factory, solver=solver))
+                                       for solver in solvers], 1)
+        base = runs[0]
         rows = [(base.name, us(base.stats.p50), us(base.stats.p99), 1.0, 1.0,
                  f'{base.extra["iterations"]:.0f}', base.extra['fallbacks'], '0')]
-        for solver in solvers:
-            run = run_nmpc(study, solver, repeats)
-            ok = ok and run.extra['fallbacks'] == 0
+        for solver, run in zip(solvers, runs[1:]):
+            contender = contenders[solver]
+            ok = ok and contender.fallbacks == 0
             rows.append((run.name, us(run.stats.p50), us(run.stats.p99),
                          run.stats.p50 / base.stats.p50, run.stats.p99 / base.stats.p99,
-                         f'{run.extra["iterations"].p50:.0f}', run.extra['fallbacks'],
+                         f'{np.median(contender.iterations):.0f}', contender.fallbacks,
                          f'{run.deviation(base):.1e}'))
         out(f'\n### NMPC step against LTV-MPC, mode {mode} ({STUDIES[mode]}, N = '
-            f'{study.config.horizon}, {len(study.inputs)} states x {repeats})\n')
+            f'{study.config.horizon}, {len(study.inputs)} states, interleaved)\n')
         out(table(('controller', 'p50 (us)', 'p99 (us)', 'p50 / LTV-MPC', 'p99 / LTV-MPC',
                    'iterations p50', 'fallbacks', 'max plan diff (rad)'), rows))
     period_note = f', first {limit} steps' if limit else ''
@@ -119,4 +131,4 @@ def bench_nmpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(
     return ok
 
 
-__all__ = ['bench_nmpc', 'closed_loop', 'run_nmpc']
+__all__ = ['NmpcContender', 'bench_nmpc', 'closed_loop']
