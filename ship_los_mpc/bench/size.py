@@ -78,6 +78,7 @@ def hour_params(folder: Path, simulated: float) -> Path:
 def recorder_row(simulated: float = 3600.0) -> tuple:
     """Run the graph with the recorder for ``simulated`` s; return its figures."""
     from ship_los_mpc.bench.graph_runs import _run_graph, count_messages, NodeWatcher
+    from ship_los_mpc.core.scenario import read_log_csv
     with tempfile.TemporaryDirectory(prefix='ship_los_mpc_bench_') as tmp:
         folder = Path(tmp)
         params = hour_params(folder, simulated)
@@ -86,9 +87,10 @@ def recorder_row(simulated: float = 3600.0) -> tuple:
         recording = folder / 'graph' / 'hour.mcap'
         size = recording.stat().st_size if recording.is_file() else 0
         counts, complete = count_messages(recording) if recording.is_file() else ({}, False)
+        trajectory = folder / 'graph' / 'trajectory.csv'
+        reached = float(read_log_csv(trajectory)['t'][-1]) if trajectory.is_file() else 0.0
     memory = watcher.peak_memory.get('mcap_recorder', 0)
-    track = counts.get('/vessel/track', 0)
-    return code, wall, size, sum(counts.values()), track, complete, memory
+    return code, wall, reached, size, counts, complete, memory
 
 
 def bench_size(out: Callable[[str], None] = print, sizes: Sequence[int] = ROUTE_SIZES,
@@ -119,14 +121,17 @@ def bench_size(out: Callable[[str], None] = print, sizes: Sequence[int] = ROUTE_
               rows))
     if simulated <= 0.0:
         return True
-    code, wall, size, messages, track, complete, memory = recorder_row(simulated)
+    code, wall, reached, size, counts, complete, memory = recorder_row(simulated)
     out(f'\n### Recorder over {simulated:g} simulated s (lockstep, paper vessel, T = 0.5 s)\n')
     out(table(('simulated (s)', 'wall (s)', 'file (MB)', 'MB per simulated hour',
                'messages', 'of which /vessel/track', 'recorder peak memory (MiB)',
                'file complete'),
-              [(simulated, wall, size / 1e6, size / 1e6 * 3600.0 / simulated, messages,
-                track, memory / 2 ** 20, 'yes' if complete else 'NO')]))
-    out(f'\ngraph exit code {code}')
+              [(reached, wall, size / 1e6, size / 1e6 * 3600.0 / max(reached, 1e-9),
+                sum(counts.values()), counts.get('/vessel/track', 0), memory / 2 ** 20,
+                'yes' if complete else 'NO')]))
+    out('\nmessages per topic: ' + ', '.join(f'{topic} {count}'
+                                            for topic, count in sorted(counts.items())))
+    out(f'\ngraph exit code {code} (1: the time limit ended the run before the route)')
     return complete
 
 

@@ -331,6 +331,11 @@ class LosMpc:
         np.add(z[layout.states].reshape(-1, 4), reference, out=predicted[1:])
         # The arrays of the result belong to the caller: the plan keeps its own copies.
         self._warm = (z, solver.solution.y, float(reference[1]))
+        return self._accept(inputs, predicted, l_bar, status, iterations, solve_time)
+
+    def _accept(self, inputs: np.ndarray, predicted: np.ndarray, l_bar: float, status: str,
+                iterations: int, solve_time: float) -> ControlResult:
+        """Keep an admissible plan for the fallback and return it as this step's result."""
         self._plan = {'inputs': inputs.copy(), 'predicted': predicted.copy(), 'l_bar': l_bar}
         self._plan_age = 0
         self._l_prev = l_bar

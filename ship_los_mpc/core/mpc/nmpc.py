@@ -168,19 +168,10 @@ class NonlinearMpc(LosMpc):
 
     def step(self, inp: ControlInput) -> ControlResult:
         """
-        Solve the nonlinear MPC problem of this step and return the rudder command.
+        Solve the nonlinear problem of this step; return the command (see LosMpc.step).
 
-        Parameters
-        ----------
-        inp : ControlInput
-            Measured state, LOS angle and applied rudder of this step.
-
-        Returns
-        -------
-        ControlResult
-            Command, plan (states in the path frame, rad and SI) and solver report;
-            ``solve_time`` is the NLP solver's wall time, s.
-
+        The plan's states are in the path frame (SI, rad); ``solve_time`` is the NLP
+        solver's wall time, s.
         """
         self._apply_pending()
         config = self._config
@@ -230,14 +221,7 @@ class NonlinearMpc(LosMpc):
         predicted[0] = (inp.e, inp.psi_bar, inp.v, inp.r)
         predicted[1:] = w[:4 * horizon].reshape(-1, 4)
         self._guess = w
-        self._plan = {'inputs': inputs.copy(), 'predicted': predicted.copy(), 'l_bar': l_bar}
-        self._plan_age = 0
-        self._l_prev = l_bar
-        delta = float(inputs[0])
-        self._last_delta = delta
-        return ControlResult(delta=delta, predicted=predicted, inputs=inputs, l_bar=l_bar,
-                             status=status, iterations=iterations, solve_time=solve_time,
-                             fallback='none')
+        return self._accept(inputs, predicted, l_bar, status, iterations, solve_time)
 
     def _initial_guess(self, x0: np.ndarray, delta_applied: float) -> np.ndarray:
         """Return the previous plan shifted by one step, or the state and rudder held."""
