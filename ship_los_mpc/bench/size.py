@@ -129,8 +129,8 @@ def bench_size(out: Callable[[str], None] = print, sizes: Sequence[int] = ROUTE_
               [(reached, wall, size / 1e6, size / 1e6 * 3600.0 / max(reached, 1e-9),
                 sum(counts.values()), counts.get('/vessel/track', 0), memory / 2 ** 20,
                 'yes' if complete else 'NO')]))
-    out('\nmessages per topic: ' + ', '.join(f'{topic} {count}'
-                                            for topic, count in sorted(counts.items())))
+    per_topic = ', '.join(f'{topic} {count}' for topic, count in sorted(counts.items()))
+    out(f'\nmessages per topic: {per_topic}')
     out(f'\ngraph exit code {code} (1: the time limit ended the run before the route)')
     return complete
 
