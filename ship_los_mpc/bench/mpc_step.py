@@ -24,8 +24,8 @@ input sequence must agree with LosMpc's within :data:`AGREEMENT`.
 ``bench horizon``: the same for N = 10 .. 200 with the sparse formulation (LosMpc) against
 the condensed dense one (daqp), on the ``los`` study.
 
-The contenders are timed interleaved, state by state (:func:`run_interleaved`), so that the
-ratios hold on a loaded machine.
+The contenders' passes over the route are interleaved (:func:`run_interleaved`), so that
+the ratios hold on a loaded machine.
 
 A contender gets what LosMpc had at that step: the same ControlInput and the l_bar of
 LosMpc's previous step (the variable-LOS bounds and linearisation point depend on it).
@@ -162,12 +162,13 @@ def run_contender(factory: Callable, study: Study, repeats: int) -> Run:
 
 def run_interleaved(study: Study, factories: Sequence[tuple], repeats: int) -> list:
     """
-    Step LosMpc and each contender through the study state by state, interleaved.
+    Step LosMpc and each contender through the study, passes interleaved.
 
-    Each state is solved by every contender in turn (the order rotating from state to
-    state), so a change of the machine's load hits all of them alike: on a shared machine
-    the ratios stay meaningful where one contender after the other would not. Each
-    contender still sees the states in the route's order (warm starts are unchanged).
+    Pass k of every contender runs before pass k + 1 of any (the order rotating from pass
+    to pass), so a change of the machine's load over seconds hits all of them alike: on a
+    shared machine the ratios stay meaningful where all passes of one contender after
+    those of the other would not. Within a pass a contender runs alone over the route
+    (its caches warm, as in a control loop), in the route's order.
 
     Parameters
     ----------
@@ -193,11 +194,11 @@ def run_interleaved(study: Study, factories: Sequence[tuple], repeats: int) -> l
     samples = [[] for _ in calls]
     results = [[] for _ in calls]
     clock = time.perf_counter
-    for _ in range(repeats):
+    for rep in range(repeats):
         mpc.reset()
         results = [[] for _ in calls]
-        for k in range(len(study.inputs)):
-            for i in [(k + j) % len(calls) for j in range(len(calls))]:
+        for i in [(rep + j) % len(calls) for j in range(len(calls))]:
+            for k in range(len(study.inputs)):
                 args = arguments[i](k)
                 start = clock()
                 result = calls[i](*args)

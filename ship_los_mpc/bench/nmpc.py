@@ -116,7 +116,7 @@ def bench_nmpc(out: Callable[[str], None] = print, modes: Sequence[str] = tuple(
                          f'{np.median(contender.iterations):.0f}', contender.fallbacks,
                          f'{run.deviation(base):.1e}'))
         out(f'\n### NMPC step against LTV-MPC, mode {mode} ({STUDIES[mode]}, N = '
-            f'{study.config.horizon}, {len(study.inputs)} states, interleaved)\n')
+            f'{study.config.horizon}, {len(study.inputs)} states)\n')
         out(table(('controller', 'p50 (us)', 'p99 (us)', 'p50 / LTV-MPC', 'p99 / LTV-MPC',
                    'iterations p50', 'fallbacks', 'max plan diff (rad)'), rows))
     period_note = f', first {limit} steps' if limit else ''
