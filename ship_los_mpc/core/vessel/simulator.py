@@ -123,7 +123,7 @@ class VesselSimulator:
         self._actuator = RudderActuator(config.rudder_max_angle, config.rudder_max_rate)
         self._rng = np.random.default_rng(config.noise_seed)
         self._time = 0.0
-        self._x = (0.0,) * 6
+        self._x: tuple[float, ...] = (0.0,) * 6
         self._state = self.initial_state()
         self.reset()
 
