@@ -140,3 +140,9 @@ def test_the_node_refuses_the_nmpc():
     with pytest.raises(ConfigError, match='offline runner only'):
         _check_timeout(configs)
     _check_timeout({**configs, ControllerConfig: ControllerConfig()})
+
+
+def test_a_model_without_a_symbolic_form_is_refused_by_name():
+    # The Mariner model branches on its speeds: CasADi cannot evaluate it symbolically.
+    with pytest.raises(ValueError, match="'mariner' has no symbolic"):
+        NonlinearMpc(load_vessel('mariner'), ControllerConfig(nmpc_solver='ipopt'), PERIOD)

@@ -118,7 +118,7 @@ class NonlinearMpc(LosMpc):
         try:
             lateral = self._model.lateral_accelerations(surge, state[2], state[3], rudder)
             rates = ca.vertcat(*error_rates(state, surge, lateral, ca.sin, ca.cos))
-        except (TypeError, ValueError, NotImplementedError) as error:
+        except (TypeError, ValueError, NotImplementedError, RuntimeError) as error:
             raise ValueError(f'vessel model {getattr(self._model, "name", "?")!r} has no '
                              f'symbolic lateral_accelerations for the NMPC: {error}') from None
         flow = ca.Function('f', [state, rudder, surge], [rates])
