@@ -294,10 +294,11 @@ def prediction_model(model, config: ControllerConfig, control_period: float,
     x_ref = np.array([0.0, psi_ref, 0.0, 0.0])
     x_ref_l = np.array([0.0, psi_ref_l, 0.0, 0.0])
     x_lin = (0.0, psi_ref + psi_ref_l * l_bar_lin, 0.0, 0.0)
-    if config.discretisation == 'euler' and config.linearisation == 'paper':
+    if (config.discretisation == 'euler' and config.linearisation == 'paper'
+            and disturbance is None):
         # The paper's case, once a step in the controller: A_d = I + T A_c and B_d = T B_c
         # written out from the Jacobian's entries (what discretise computes, bit for bit,
-        # without the 4 x 4 temporaries).
+        # without the 4 x 4 temporaries); the offset-free term takes the general path.
         entries = _jacobian_entries(model, x_lin, inp.u, 0.0)
         a01, a02, a_vv, a_vr, a_rv, a_rr, b_v, b_r = entries
         t = control_period
