@@ -129,6 +129,8 @@ def test_make_controller_builds_the_nmpc_and_pid_refuses_it():
     assert isinstance(make_controller(MODEL, config, PERIOD), NonlinearMpc)
     with pytest.raises(ConfigError, match='nmpc_solver'):
         ControllerConfig(mode='pid', nmpc_solver='ipopt').validate()
+    with pytest.raises(ConfigError, match='no offset-free term'):
+        ControllerConfig(nmpc_solver='sqp', offset_free=True).validate()
 
 
 def test_the_node_refuses_the_nmpc():

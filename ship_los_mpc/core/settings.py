@@ -242,6 +242,9 @@ class ControllerConfig:
         if self.nmpc_solver != 'off' and self.mode == 'pid':
             raise ConfigError('nmpc_solver', 'needs an MPC mode (los, non_los, '
                               'variable_los), not pid')
+        if self.nmpc_solver != 'off' and self.offset_free:
+            raise ConfigError('nmpc_solver', 'the NMPC yardstick has no offset-free term: '
+                              'set offset_free to false')
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy import special
 
 #: Acceleration of gravity, m/s^2.
 GRAVITY = 9.81
@@ -156,6 +155,9 @@ def reflection_coefficient(k, draft: float) -> np.ndarray:
         Depth of the barrier (hull draft), m.
 
     """
+    # Imported here: scipy costs every node that loads the vessel package 0.2-0.5 s of
+    # start-up, and only a run with waves needs the Bessel functions.
+    from scipy import special
     kd = np.maximum(np.asarray(k, dtype=float) * draft, 1e-9)
     # Scaled Bessel functions keep the ratio finite for large kd.
     i1 = special.i1e(kd)
