@@ -15,10 +15,12 @@
 """
 Read an MCAP recording into decoded messages, including one cut short by a crash.
 
-The file is read sequentially (the non-seeking way), so a recording without its summary
-and footer -- the recorder was killed, the disk filled -- still yields every complete
-chunk; reading stops at the first incomplete or corrupt record and says why
-(:attr:`Recording.error`). Messages are returned per topic as ``(log_time_ns, message)``
+The file is walked sequentially by :mod:`ship_los_mpc.recording.scan` (bounded memory
+whatever a header claims), so a recording without its summary and footer -- the
+recorder was killed, the disk filled -- still yields every complete chunk, and a damaged
+one every chunk that is intact: a bad chunk is skipped and reading goes on at the next
+(:attr:`Recording.damage` lists what was skipped, :attr:`Recording.skipped_chunks`
+counts it). Messages are returned per topic as ``(log_time_ns, message)``
 in log-time order.
 
 Decoding: ``'rclpy'`` deserializes into the generated message classes (fast, numpy
@@ -34,8 +36,8 @@ import importlib
 import os
 from typing import Any, Callable, Iterable
 
-from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema, Statistics
+from ship_los_mpc.recording import scan
 import yaml
 
 DECODERS = ('auto', 'rclpy', 'mcap_ros2', 'raw')
@@ -71,7 +73,20 @@ class Recording:
     complete : bool
         True if the file ends with its footer and magic (the writer finished it).
     error : str or None
-        Why reading stopped before the footer, None for a complete file.
+        Why reading stopped before the footer, or the first damage; None for a complete,
+        undamaged file.
+    damage : list of str
+        Every part that could not be read: skipped chunks and bytes, messages on
+        undefined channels, messages that do not decode with their schema, channels
+        defined twice.
+    skipped_chunks : int
+        Chunks skipped whole (torn, CRC mismatch, absurd claimed size, bad compression).
+    skipped_bytes : int
+        Bytes of the file that were not read (skipped chunks and unreadable stretches).
+    undecodable : dict[str, int]
+        Topic -> messages that did not decode with the topic's schema.
+    expected_messages : int or None
+        Message count of the file's statistics record, if it was read.
 
     """
 
@@ -85,6 +100,11 @@ class Recording:
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     complete: bool = False
     error: str | None = None
+    damage: list[str] = field(default_factory=list)
+    skipped_chunks: int = 0
+    skipped_bytes: int = 0
+    undecodable: dict[str, int] = field(default_factory=dict)
+    expected_messages: int | None = None
 
     @property
     def message_count(self) -> int:
@@ -165,7 +185,7 @@ def _rclpy_decoder(type_name: str) -> Callable[[bytes], Any] | None:
 def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
                    decoder: str = 'auto', validate_crcs: bool = True) -> Recording:
     """
-    Read a recording, complete or truncated.
+    Read a recording, complete, truncated or damaged, in bounded memory.
 
     Parameters
     ----------
@@ -176,12 +196,13 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
     decoder : str
         ``'auto'``, ``'rclpy'``, ``'mcap_ros2'`` or ``'raw'`` (CDR bytes).
     validate_crcs : bool
-        Check chunk CRCs, so a torn chunk is reported instead of decoded.
+        Check chunk CRCs, so a torn chunk is skipped instead of decoded.
 
     Returns
     -------
     Recording
-        Everything up to the footer, or up to the first unreadable record.
+        Every readable message; what could not be read is in :attr:`Recording.damage`
+        (and the first of it in :attr:`Recording.error`).
 
     Raises
     ------
@@ -195,56 +216,106 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
     decoders = _Decoders(decoder)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
+    raw: dict[int, list[tuple[int, bytes]]] = {}
+    unknown_channel = 0
     try:
-        stream = open(path, 'rb')
-    except OSError as exc:
-        raise RecordingReadError(f'cannot open {path!r}: {exc.strerror or exc}') from None
-    with stream:
-        records = StreamReader(stream, validate_crcs=validate_crcs).records
-        first = True
-        while True:
-            try:
-                record = next(records)
-            except StopIteration:
-                break
-            except Exception as exc:  # noqa: B902 - any parse failure ends the readable part
-                if first:
-                    raise RecordingReadError(f'{path!r} is not an MCAP file: {exc}') from None
-                recording.error = (f'{type(exc).__name__}: '
-                                   f'{str(exc) or "the file ends before its footer"}')
-                # A footer without the closing magic is still a cut file.
-                recording.complete = False
-                break
-            first = False
+        for record in scan.walk(path, validate_crcs=validate_crcs):
             if isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    recording.error = f'message on unknown channel {record.channel_id}'
-                    break
-                if wanted is not None and channel.topic not in wanted:
-                    continue
-                decode = decoders.get(schemas.get(channel.schema_id), channel)
-                recording.messages.setdefault(channel.topic, []).append(
-                    (record.log_time, decode(record.data)))
+                raw.setdefault(record.channel_id, []).append((record.log_time, record.data))
+            elif isinstance(record, scan.Damage):
+                recording.damage.append(record.reason)
+                recording.skipped_chunks += record.chunk
+                recording.skipped_bytes += record.length
             elif isinstance(record, Channel):
-                channels[record.id] = record
-                schema = schemas.get(record.schema_id)
-                recording.topics[record.topic] = schema.name if schema else ''
-                recording.channel_metadata[record.topic] = dict(record.metadata)
+                _add_channel(recording, channels, record)
             elif isinstance(record, Schema):
-                schemas[record.id] = record
-                recording.schemas[record.name] = (record.encoding,
-                                                  record.data.decode('utf-8', 'replace'))
+                _add_schema(recording, schemas, record)
             elif isinstance(record, Metadata):
                 recording.metadata[record.name] = dict(record.metadata)
+            elif isinstance(record, Statistics):
+                recording.expected_messages = record.message_count
             elif isinstance(record, Header):
                 recording.profile = record.profile
                 recording.library = record.library
             elif isinstance(record, Footer):
                 recording.complete = True
+    except OSError as exc:
+        raise RecordingReadError(f'cannot open {path!r}: {exc.strerror or exc}') from None
+    except scan.NotMcapError as exc:
+        raise RecordingReadError(f'{path!r} is not an MCAP file: {exc}') from None
+    if recording.damage and not recording.complete:
+        recording.error = recording.damage[-1]
+    elif recording.damage:
+        recording.error = recording.damage[0]
+    elif not recording.complete:
+        recording.error = 'the file ends before its footer'
+    for channel_id, series in raw.items():
+        channel = channels.get(channel_id)
+        if channel is None:
+            unknown_channel += len(series)
+            continue
+        if wanted is not None and channel.topic not in wanted:
+            continue
+        _decode(recording, decoders, schemas.get(channel.schema_id), channel, series)
+    if unknown_channel:
+        recording.damage.append(f'{unknown_channel} messages on channels the file does not '
+                                f'define')
+    for topic, count in recording.undecodable.items():
+        recording.damage.append(f'{topic}: {count} messages do not decode with the schema '
+                                f'{recording.topics.get(topic) or "(none)"}')
     for series in recording.messages.values():
         series.sort(key=lambda item: item[0])
     return recording
+
+
+def _add_channel(recording: Recording, channels: dict, record: Channel) -> None:
+    known = channels.get(record.id)
+    if known is not None:
+        if (known.topic, known.schema_id, known.message_encoding) != \
+                (record.topic, record.schema_id, record.message_encoding):
+            recording.damage.append(f'channel {record.id} defined twice ({known.topic} and '
+                                    f'{record.topic}): the first definition is used')
+        return
+    channels[record.id] = record
+    recording.topics.setdefault(record.topic, '')
+    recording.channel_metadata.setdefault(record.topic, dict(record.metadata))
+    others = [c for c in channels.values() if c.topic == record.topic and c.id != record.id]
+    if any(c.schema_id != record.schema_id for c in others):
+        recording.damage.append(f'{record.topic}: channels {others[0].id} and {record.id} '
+                                f'with different schemas')
+
+
+def _add_schema(recording: Recording, schemas: dict, record: Schema) -> None:
+    known = schemas.get(record.id)
+    if known is not None:
+        if (known.name, known.encoding, known.data) != (record.name, record.encoding,
+                                                        record.data):
+            recording.damage.append(f'schema {record.id} defined twice ({known.name} and '
+                                    f'{record.name}): the first definition is used')
+        return
+    schemas[record.id] = record
+    recording.schemas[record.name] = (record.encoding, record.data.decode('utf-8', 'replace'))
+
+
+def _decode(recording: Recording, decoders: _Decoders, schema: Schema | None,
+            channel: Channel, series: list) -> None:
+    if schema is not None:
+        recording.topics[channel.topic] = recording.topics[channel.topic] or schema.name
+    try:
+        decode = decoders.get(schema, channel)
+    except RecordingReadError as error:
+        recording.damage.append(f'{error}: {len(series)} messages not decoded')
+        return
+    messages = recording.messages.setdefault(channel.topic, [])
+    failed = 0
+    for log_time, data in series:
+        try:
+            messages.append((log_time, decode(data)))
+        except Exception:  # noqa: B902 - data that does not fit its schema, any decoder
+            failed += 1
+    if failed:
+        recording.undecodable[channel.topic] = recording.undecodable.get(channel.topic, 0) + \
+            failed
 
 
 def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
