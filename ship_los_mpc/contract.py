@@ -76,6 +76,19 @@ GRAPH_TOPICS = (
     DIAGNOSTICS,
 )
 
+#: Message type of every topic of the node graph.
+TOPIC_TYPES = {
+    CLOCK: 'rosgraph_msgs/msg/Clock', ODOM: 'nav_msgs/msg/Odometry',
+    JOINT_STATES: 'sensor_msgs/msg/JointState', VESSEL_POSE: 'geometry_msgs/msg/PoseStamped',
+    VESSEL_TRACK: 'nav_msgs/msg/Path', VESSEL_HULL: 'visualization_msgs/msg/Marker',
+    RUDDER_COMMAND: 'std_msgs/msg/Float64', GUIDANCE_PATH: 'nav_msgs/msg/Path',
+    GUIDANCE_WAYPOINTS: 'nav_msgs/msg/Path', CROSS_TRACK_ERROR: 'std_msgs/msg/Float64',
+    ACTIVE_SEGMENT: 'geometry_msgs/msg/PoseStamped', LOS_POINT: 'geometry_msgs/msg/PoseStamped',
+    ROUTE_COMPLETE: 'std_msgs/msg/Bool', GUIDANCE_MARKERS: 'visualization_msgs/msg/MarkerArray',
+    PREDICTED_PATH: 'nav_msgs/msg/Path', LOS_PARAMETER: 'std_msgs/msg/Float64',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
 
 def absolute(topic: str) -> str:
     """Return a topic name in the root namespace (``odom`` -> ``/odom``)."""

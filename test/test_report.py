@@ -41,6 +41,7 @@ from ship_los_mpc.core.metrics import compute_metrics
 from ship_los_mpc.core.reference import path_errors
 from ship_los_mpc.core.scenario import limit_in_force, load_scenario, run_offline
 from ship_los_mpc.recording.log import build_log, load_recording, row_clock
+from ship_los_mpc.recording.reader import RecordingReadError
 from ship_los_mpc.recording.report import FIGURES, write_report
 from ship_los_mpc.recording.writer import McapBagWriter
 from std_msgs.msg import Bool, Float64, Header
@@ -476,7 +477,7 @@ def test_recording_without_odometry_is_refused(tmp_path):
     with McapBagWriter(path) as writer:
         writer.add_topic('/rudder/command', 'std_msgs/msg/Float64')
         writer.write('/rudder/command', serialize_message(Float64(data=0.1)), 1)
-    with pytest.raises(ValueError, match='no odometry'):
+    with pytest.raises(RecordingReadError, match='no readable odometry'):
         write_report([path], tmp_path / 'out')
 
 

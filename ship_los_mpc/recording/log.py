@@ -158,19 +158,34 @@ def read_messages(path: str | Path, topics: Iterable[str] = TOPICS) -> tuple[dic
         order), topics without the leading slash; a topic asked for has a key (maybe
         an empty list) if and only if the recording has a channel for it.
     warnings : list of str
-        Why reading stopped early, for a truncated file.
+        What could not be read: a truncated file, skipped chunks, messages that do not
+        decode, a topic recorded with another type than the graph's (left out).
+
+    Raises
+    ------
+    RecordingReadError
+        If the file cannot be opened or is not an MCAP file.
 
     """
     wanted = set(topics)
     recording = read_recording(path, wanted)
     messages = {c.relative(t): [] for t in recording.topics if c.relative(t) in wanted}
-    for topic, series in recording.messages.items():
-        messages.setdefault(c.relative(topic), []).extend(series)
     warnings = []
+    for topic, series in recording.messages.items():
+        name = c.relative(topic)
+        recorded = recording.topics.get(topic, '')
+        if c.TOPIC_TYPES.get(name, recorded) != recorded:
+            warnings.append(f'{name}: recorded as {recorded or "an unknown type"}, the graph '
+                            f'publishes {c.TOPIC_TYPES[name]}: {len(series)} messages left '
+                            f'out')
+            continue
+        messages.setdefault(name, []).extend(series)
+    if recording.skipped_chunks or recording.skipped_bytes:
+        warnings.append(f'recording is damaged: {recording.skipped_chunks} chunks and '
+                        f'{recording.skipped_bytes} bytes skipped')
+    warnings.extend(recording.damage)
     if not recording.complete:
-        reason = f' ({recording.error})' if recording.error else ''
-        warnings.append(f'recording is incomplete: no footer, read its complete chunks'
-                        f'{reason}')
+        warnings.append('recording is incomplete: no footer, read what it holds')
     return messages, warnings
 
 

@@ -249,6 +249,9 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
         recording.error = recording.damage[0]
     elif not recording.complete:
         recording.error = 'the file ends before its footer'
+    first_schema: dict[str, int] = {}
+    for channel in channels.values():
+        first_schema.setdefault(channel.topic, channel.schema_id)
     for channel_id, series in raw.items():
         channel = channels.get(channel_id)
         if channel is None:
@@ -256,7 +259,16 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
             continue
         if wanted is not None and channel.topic not in wanted:
             continue
+        if channel.schema_id != first_schema[channel.topic]:
+            recording.damage.append(f'{channel.topic}: {len(series)} messages of channel '
+                                    f'{channel.id} (another schema) left out')
+            continue
         _decode(recording, decoders, schemas.get(channel.schema_id), channel, series)
+    seen = sum(len(series) for series in raw.values())
+    if recording.expected_messages is not None and recording.expected_messages > seen:
+        recording.damage.append(f'{recording.expected_messages - seen} of the '
+                                f'{recording.expected_messages} messages the statistics '
+                                f'count are missing')
     if unknown_channel:
         recording.damage.append(f'{unknown_channel} messages on channels the file does not '
                                 f'define')
@@ -303,8 +315,9 @@ def _decode(recording: Recording, decoders: _Decoders, schema: Schema | None,
         recording.topics[channel.topic] = recording.topics[channel.topic] or schema.name
     try:
         decode = decoders.get(schema, channel)
-    except RecordingReadError as error:
-        recording.damage.append(f'{error}: {len(series)} messages not decoded')
+    except Exception as error:  # noqa: B902 - a damaged schema fails in any decoder factory
+        recording.damage.append(f'{channel.topic}: no decoder ({error}): {len(series)} '
+                                f'messages not decoded')
         return
     messages = recording.messages.setdefault(channel.topic, [])
     failed = 0

@@ -38,6 +38,7 @@ import numpy as np
 
 from ship_los_mpc.core.metrics import compute_metrics
 from ship_los_mpc.recording.log import load_recording, RecordedRun
+from ship_los_mpc.recording.reader import RecordingReadError
 
 #: Files write_report produces in its output folder.
 FIGURES = ('trajectory.png', 'cross_track_error.png', 'heading.png', 'rudder.png',
@@ -371,8 +372,10 @@ def write_report(recordings: list[Path], out: Path, labels: list[str] | None = N
     Raises
     ------
     ValueError
-        If there are no recordings, the labels do not pair up with them, or a
-        recording holds no odometry.
+        If there are no recordings or the labels do not pair up with them.
+    RecordingReadError
+        If a recording cannot be opened, is not an MCAP file or holds no readable
+        odometry.
 
     """
     recordings = [Path(p) for p in recordings]
@@ -385,7 +388,8 @@ def write_report(recordings: list[Path], out: Path, labels: list[str] | None = N
     runs = [load_recording(path) for path in recordings]
     for path, run in zip(recordings, runs):
         if run.log['t'].size == 0:
-            raise ValueError(f'{path}: no odometry messages in the recording')
+            damage = f' ({"; ".join(run.warnings)})' if run.warnings else ''
+            raise RecordingReadError(f'{path}: no readable odometry messages{damage}')
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     entries = []

@@ -29,7 +29,7 @@ import zlib
 
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, \
+from mcap.records import Channel, ChunkIndex, DataEnd, Footer, Header, Message, \
     Metadata, Schema, Statistics
 
 #: The eight bytes an MCAP file starts and ends with.
@@ -50,7 +50,7 @@ _PARSERS = {Opcode.HEADER: Header.read, Opcode.FOOTER: Footer.read,
             Opcode.SCHEMA: Schema.read, Opcode.CHANNEL: Channel.read,
             Opcode.METADATA: Metadata.read, Opcode.DATA_END: DataEnd.read,
             Opcode.STATISTICS: Statistics.read, Opcode.CHUNK_INDEX: ChunkIndex.read}
-_KNOWN = set(int(op) for op in Opcode)
+_KNOWN = {int(op) for op in Opcode}
 #: Records yielded outside chunks (the chunk and message indexes are not needed).
 _YIELDED = (set(_PARSERS) - {Opcode.CHUNK_INDEX}) | {Opcode.MESSAGE}
 
@@ -248,12 +248,22 @@ class _Walk:
                 pos = following
                 continue
             if opcode == Opcode.CHUNK:
-                yield from self._chunk(pos, length)
-            elif opcode in _YIELDED:
+                following = yield from self._chunk(pos, length)
+                pos = following
+                continue
+            inside = self._chunk_within(pos, end)
+            if inside is not None:
+                # A length grown by damage would step over intact chunks.
+                yield Damage(pos, inside - pos, f'{Opcode(opcode).name.lower()} record at '
+                             f'offset {pos} claims {length} bytes, over the chunk at '
+                             f'offset {inside}')
+                pos = inside
+                continue
+            if opcode in _YIELDED:
                 if length > MAX_RECORD_BYTES:
                     yield Damage(pos, end - pos, f'{Opcode(opcode).name.lower()} record of '
-                                 f'{length} bytes at offset {pos} is beyond the reader\'s '
-                                 f'limit of {MAX_RECORD_BYTES} bytes')
+                                 f'{length} bytes at offset {pos} is beyond the reader limit '
+                                 f'of {MAX_RECORD_BYTES} bytes')
                 else:
                     try:
                         record = _parse(opcode, bytes(buf[pos + _RECORD_HEADER:end]))
@@ -274,29 +284,41 @@ class _Walk:
                     yield record
             pos = end
 
+    def _chunk_within(self, pos: int, end: int):
+        """Return the first offset in (pos, end) where a chunk provably starts, or None."""
+        candidate = self.buf.find(bytes([Opcode.CHUNK]), pos + 1, end)
+        while candidate >= 0:
+            if _chunk_header(self.buf, candidate, self.size) is not None:
+                return candidate
+            candidate = self.buf.find(bytes([Opcode.CHUNK]), candidate + 1, end)
+        return None
+
     def _chunk(self, pos: int, length: int):
+        """Yield the records of the chunk at ``pos`` or its damage; return where to go on."""
         header = _chunk_header(self.buf, pos, self.size)
-        end = pos + _RECORD_HEADER + length
         if header is None:
-            yield Damage(pos, end - pos, f'chunk at offset {pos} has an inconsistent header',
-                         chunk=True)
-            return
+            following = self.resync(pos)
+            yield Damage(pos, following - pos, f'chunk at offset {pos} has an inconsistent '
+                         f'header', chunk=True)
+            return following
         _, uncompressed, crc, compression, data_start, data_length = header
+        # Where the chunk's own content ends (its length field may be damaged).
+        end = data_start + data_length
         if uncompressed > MAX_CHUNK_BYTES:
             yield Damage(pos, end - pos, f'chunk at offset {pos} claims {uncompressed} bytes '
-                         f'of records, beyond the reader\'s limit of {MAX_CHUNK_BYTES}',
+                         f'of records, beyond the reader limit of {MAX_CHUNK_BYTES}',
                          chunk=True)
-            return
+            return end
         try:
-            data = _decompress(compression, bytes(self.buf[data_start:data_start + data_length]),
-                               uncompressed)
+            data = _decompress(compression, bytes(self.buf[data_start:end]), uncompressed)
             if self.validate_crcs and crc != 0 and zlib.crc32(data) != crc:
                 raise ValueError('CRC mismatch')
             records = chunk_records(data)
         except Exception as error:  # noqa: B902 - zstd, lz4, struct: the chunk is lost
             yield Damage(pos, end - pos, f'chunk at offset {pos} skipped: {error}', chunk=True)
-            return
+            return end
         yield from records
+        return end
 
 
 def walk(path: Union[str, os.PathLike],

@@ -23,6 +23,7 @@ import sys
 
 from ship_los_mpc.contract import EXIT_CONFIG, EXIT_FILE_ERROR
 from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.recording.reader import RecordingReadError
 
 
 def format_metrics(metrics: dict) -> str:
@@ -248,6 +249,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         # A file that cannot be read or written (read-only folder, full disk), said
         # plainly rather than as a traceback.
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_FILE_ERROR
+    except RecordingReadError as exc:
+        # A recording that is missing, not MCAP, or without one readable odometry message.
         print(f'error: {exc}', file=sys.stderr)
         return EXIT_FILE_ERROR
 
