@@ -15,7 +15,8 @@
 """
 Node ``mpc_controller``: the LOS-MPC (modes los, non_los, variable_los) or the PID baseline.
 
-Inputs, matched by header stamp: ``odom`` (pose and velocity), ``joint_states`` (rudder
+Inputs, matched by header stamp (:class:`ship_los_mpc.core.input_matching.InputMatcher`,
+which also judges staleness): ``odom`` (pose and velocity), ``joint_states`` (rudder
 angle actually applied), ``guidance/active_segment`` (segment start and path angle) and
 ``guidance/los_point`` (desired heading). When all four with one stamp are in, the node
 computes the controller input with the same core functions as the offline runner
@@ -32,18 +33,24 @@ dropped unanswered (the simulator has moved on).
 
 Safe behaviour: the node commands the rudder midships (0 rad) in answer to an odometry
 message when an input of its stamp is non-finite or malformed, when the odometry is
-implausible (beyond the limits of ``common.plausible_odometry``), when the newest guidance
-or rudder input is older than ``stale_timeout`` (simulated time: the odometry stamp minus
-that input's stamp), or when the route is complete, and says why in ``diagnostics`` (level
-ERROR for bad or stale input, OK for route complete) and, throttled, in the log. A timer
-(node clock) commands midships every control period while the newest odometry is older
-than ``stale_timeout`` and reports it in ``diagnostics``; in a simulated graph the
-simulator is also the clock, so simulated time stops with it and nothing goes stale. A
-failed QP (iteration limit, infeasible, solver error) falls back to the shifted plan or
-holds the rudder (``core.mpc``) and is a diagnostics ERROR; an inaccurate solution that is
-used is a WARN. Nothing non-finite is published. After
-``guidance/route_complete`` the controller stops acting until a new route clears the flag,
-and the controller is then reset.
+implausible (beyond the limits of ``common.plausible_odometry``), when a guidance or
+rudder input is missing and stale (its newest message older than ``stale_timeout`` by
+the stamps, and it did not answer the previous odometry message either: the first step
+after a gap is acted on once guidance has answered it), or when the route is complete,
+and says why in ``diagnostics`` (level ERROR for bad or stale input, OK for route
+complete) and, throttled, in the log. A timer (node clock) commands midships every
+control period while the newest odometry arrived longer than ``stale_timeout`` ago and
+reports it in ``diagnostics`` (stamped with the newest odometry stamp plus that age).
+Ages are node-clock time since arrival, so they hold on simulated time (``/clock``) and
+on the wall clock alike (a realtime simulator with ``publish_clock: false`` and the
+nodes on ``use_sim_time: false``); on simulated time the simulator is also the clock, so
+simulated time stops with it and nothing goes stale. ``use_sim_time: true`` while the
+odometry comes without any ``/clock`` (three steps) is logged as an error (the node clock
+stands still, so stale odometry cannot be detected). A failed QP (iteration limit,
+infeasible, solver error) falls back to the shifted plan or holds the rudder
+(``core.mpc``) and is a diagnostics ERROR; an inaccurate solution that is used is a WARN.
+Nothing non-finite is published. After ``guidance/route_complete`` the controller stops
+acting until a new route clears the flag, and the controller is then reset.
 
 Live parameter changes (``ros2 param set``) are validated as a whole and take effect at
 the next control step; ``mode`` may switch between the MPC modes and the PID autopilot.
@@ -62,11 +69,11 @@ from sensor_msgs.msg import JointState
 from ship_los_mpc import contract as c
 from ship_los_mpc import frames
 from ship_los_mpc.contract import ControllerKey as K, diagnostic_bool
-from ship_los_mpc.contract import diagnostic_number as _number, seconds_to_nanoseconds, \
-    stamp_to_nanoseconds
+from ship_los_mpc.contract import diagnostic_number as _number, stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.controller import Controller
 from ship_los_mpc.core.reference import control_input, predicted_positions
+from ship_los_mpc.core.input_matching import IMPLAUSIBLE, InputMatcher, INVALID
 from ship_los_mpc.core.settings import check_controller_timing, ControllerConfig, SharedConfig
 from ship_los_mpc.nodes.common import all_finite, configured_prediction_vessel, header, \
     LATCHED_QOS, \
@@ -78,14 +85,16 @@ from std_msgs.msg import Bool, Float64
 
 #: Rudder angle commanded when the controller cannot or must not act, rad (midships).
 SAFE_RUDDER = 0.0
-#: Most stamps whose partial inputs are kept while waiting for the rest.
-MAX_PENDING_STAMPS = 64
-#: Input parts needed to act.
-PARTS = ('odom', 'rudder', 'segment', 'los')
-#: Marks a part that arrived but cannot be used.
-INVALID = object()
-#: Marks odometry that is finite but beyond the plausible limits.
-IMPLAUSIBLE = object()
+#: Odometry steps without any /clock after which use_sim_time true is reported.
+CLOCKLESS_STEPS = 3
+#: Diagnostics of the safe answers: (level, message) by decision kind.
+SAFE_ANSWERS = {
+    'non_finite_input': (DiagnosticStatus.ERROR, 'non-finite or malformed input: rudder '
+                         'midships'),
+    'implausible_input': (DiagnosticStatus.ERROR, 'implausible odometry (position, speed or '
+                          'yaw rate beyond its limit): rudder midships'),
+    'route_complete': (DiagnosticStatus.OK, 'route complete: rudder midships'),
+}
 #: Most serialised predicted-path layouts (one per number of poses) kept.
 MAX_PATH_TEMPLATES = 8
 
@@ -120,10 +129,11 @@ class MpcControllerNode(Node):
         self._config = self._params.get(ControllerConfig)
         self._applied_version = self._params.version
         self._controller = Controller(model, self._config, self._period)
-        self._reset_inputs(reset_controller=False)
+        self._matcher = InputMatcher(self._period, self._config.stale_timeout)
         self._route_complete = False
         self._lost_command: float | None = None
-        self._clock_warned = False
+        self._clock_checked = False
+        self._clockless_stamps: set[int] = set()
         self._path_templates: dict[int, CdrTemplate] = {}
 
         self._command_pub = self.create_publisher(Float64, c.RUDDER_COMMAND, STREAM_QOS)
@@ -153,44 +163,29 @@ class MpcControllerNode(Node):
     # Inputs ------------------------------------------------------------------------------
 
     def _store(self, stamp, part: str, value: Any) -> None:
-        ns = stamp_to_nanoseconds(stamp)
-        if part == 'odom' and self._last_acted is not None and \
-                ns < self._last_acted - seconds_to_nanoseconds(self._period):
-            # More than a late duplicate: the simulator restarted.
+        restarts = self._matcher.restarts
+        self._matcher.stale_timeout = self._params.get(ControllerConfig).stale_timeout
+        decision = self._matcher.store(part, stamp_to_nanoseconds(stamp), value,
+                                       self.get_clock().now().nanoseconds)
+        if self._matcher.restarts != restarts:
             self.get_logger().warning('odometry stamp went back in time (simulator '
                                       'restarted?): controller reset')
-            self._reset_inputs()
-        # Also the late parts of a stamp already answered (midships on bad odometry) are
-        # fresh input: staleness is the age of the newest one received.
-        if value is not INVALID and part != 'odom':
-            self._newest[part] = max(ns, self._newest.get(part, ns))
-        if self._last_acted is not None and ns == self._last_acted:
-            self._resend_lost_command()
-            return
-        if self._floor is not None and ns < self._floor:
-            return
-        if part == 'odom':
-            if self._first_odom is None:
-                self._first_odom = ns
-            self._newest_odom = max(ns, self._newest_odom or ns)
-            # A newer odometry message means the simulator has left the older steps.
-            for older in [s for s in self._inputs if s < ns]:
-                del self._inputs[older]
-            self._floor = ns
-        self._inputs.setdefault(ns, {})[part] = value
-        while len(self._inputs) > MAX_PENDING_STAMPS:
-            del self._inputs[min(self._inputs)]
-        self._try_act(ns)
-
-    def _reset_inputs(self, reset_controller: bool = True) -> None:
-        self._inputs: dict[int, dict[str, Any]] = {}
-        self._last_acted: int | None = None
-        self._floor: int | None = None
-        self._newest: dict[str, int] = {}
-        self._first_odom: int | None = None
-        self._newest_odom: int | None = None
-        if reset_controller:
             self._controller.reset()
+        if decision is None:
+            return
+        if decision.kind == 'repeat':
+            self._resend_lost_command()
+        elif decision.kind == 'act':
+            self._act(decision.stamp, decision.parts)
+        elif decision.kind == 'stale_input':
+            listing = ', '.join(f'{part} {age:.3f} s old' for part, age in
+                                decision.stale.items())
+            self._act_safe(decision.stamp, 'stale_input', DiagnosticStatus.ERROR,
+                           f'stale input ({listing}): rudder midships',
+                           input_age=max(decision.stale.values()))
+        else:
+            level, message = SAFE_ANSWERS[decision.kind]
+            self._act_safe(decision.stamp, decision.kind, level, message)
 
     def _on_odom(self, msg: Odometry) -> None:
         twist = msg.twist.twist
@@ -205,7 +200,7 @@ class MpcControllerNode(Node):
                 else INVALID
             if value is not INVALID and not plausible_odometry(north, east, u, v, r):
                 value = IMPLAUSIBLE
-        self._warn_clock(msg.header.stamp)
+        self._check_clock(msg.header.stamp)
         self._store(msg.header.stamp, 'odom', value)
 
     def _on_joint_states(self, msg: JointState) -> None:
@@ -235,60 +230,34 @@ class MpcControllerNode(Node):
         if complete == self._route_complete:
             return
         self._route_complete = complete
+        self._matcher.route_complete = complete
         if complete:
             self.get_logger().info('route complete: rudder midships until a new route')
         else:
             self._controller.reset()
             self.get_logger().info('new route: controller reset, acting again')
 
-    def _warn_clock(self, stamp) -> None:
-        if self._clock_warned:
+    def _check_clock(self, stamp) -> None:
+        """Say once that use_sim_time is true while the odometry comes without /clock."""
+        if self._clock_checked or not self.get_parameter('use_sim_time').value:
             return
-        self._clock_warned = True
-        age = (self.get_clock().now().nanoseconds - stamp_to_nanoseconds(stamp)) * 1e-9
-        if not self.get_parameter('use_sim_time').value and abs(age) > 3600.0:
+        if self.get_clock().now().nanoseconds != 0:
+            self._clock_checked = True
+            return
+        self._clockless_stamps.add(stamp_to_nanoseconds(stamp))
+        if len(self._clockless_stamps) >= CLOCKLESS_STEPS:
+            self._clock_checked = True
             self.get_logger().error(
-                f'odometry stamps are {age:.0f} s from the node clock: the simulator stamps '
-                'simulated time, run this node with use_sim_time:=true')
+                f'use_sim_time is true but {CLOCKLESS_STEPS} odometry steps came without '
+                '/clock (vessel_simulator publish_clock false?): stale odometry cannot be '
+                'detected; run this node with use_sim_time:=false')
 
     # Acting ------------------------------------------------------------------------------
 
-    def _try_act(self, ns: int) -> None:
-        parts = self._inputs[ns]
-        if any(value is INVALID for value in parts.values()):
-            self._act_safe(ns, 'non_finite_input', DiagnosticStatus.ERROR,
-                           'non-finite or malformed input: rudder midships')
-        elif parts.get('odom') is IMPLAUSIBLE:
-            self._act_safe(ns, 'implausible_input', DiagnosticStatus.ERROR,
-                           'implausible odometry (position, speed or yaw rate beyond its '
-                           'limit): rudder midships')
-        elif 'odom' not in parts:
-            return
-        elif self._route_complete:
-            self._act_safe(ns, 'route_complete', DiagnosticStatus.OK,
-                           'route complete: rudder midships')
-        elif all(part in parts for part in PARTS):
-            self._act(ns, parts)
-        else:
-            timeout = self._params.get(ControllerConfig).stale_timeout
-            ages = {part: (ns - self._newest.get(part, self._first_odom)) * 1e-9
-                    for part in PARTS if part not in parts}
-            stale = {part: age for part, age in ages.items() if age > timeout}
-            if stale:
-                listing = ', '.join(f'{part} {age:.3f} s old' for part, age in stale.items())
-                self._act_safe(ns, 'stale_input', DiagnosticStatus.ERROR,
-                               f'stale input ({listing}): rudder midships',
-                               input_age=max(stale.values()))
-
-    def _done(self, ns: int) -> None:
-        self._last_acted = ns
-        self._floor = ns + 1
-        for stamp in [s for s in self._inputs if s <= ns]:
-            del self._inputs[stamp]
-
-    def _input_age(self, ns: int) -> float:
-        now = self.get_clock().now().nanoseconds
-        return max(0.0, (now - ns) * 1e-9) if now > 0 else 0.0
+    def _input_age(self) -> float:
+        """Return the node-clock time since the newest odometry arrived, s."""
+        age = self._matcher.odometry_age(self.get_clock().now().nanoseconds)
+        return 0.0 if age is None else age
 
     def _apply_config(self) -> None:
         if self._params.version != self._applied_version:
@@ -309,7 +278,6 @@ class MpcControllerNode(Node):
         disturbance = getattr(self._controller.implementation, 'disturbance', (0.0, 0.0))
         delta = result.delta if all_finite(result.delta) else SAFE_RUDDER
         l_bar = result.l_bar if all_finite(result.l_bar) else 0.0
-        self._done(ns)
         # The command first (the simulator waits for it), then what only observers read.
         self._publish_command(delta)
         stamp = nanoseconds_to_stamp(ns)
@@ -331,7 +299,7 @@ class MpcControllerNode(Node):
             K.PREDICTED: diagnostic_bool(result.predicted is not None),
             K.DISTURBANCE_SWAY: _number(disturbance[0]),
             K.DISTURBANCE_YAW: _number(disturbance[1])},
-            self._input_age(ns))
+            self._input_age())
         self._l_bar_pub.publish(Float64(data=l_bar))
         self._publish_disturbance(stamp, disturbance)
         if result.predicted is not None:
@@ -355,30 +323,29 @@ class MpcControllerNode(Node):
 
     def _act_safe(self, ns: int, status: str, level: int, message: str,
                   input_age: float | None = None) -> None:
-        self._done(ns)
         self._publish_command(SAFE_RUDDER)
         if level != DiagnosticStatus.OK:
             self.get_logger().warning(message, throttle_duration_sec=5.0)
         self._publish_diagnostics(nanoseconds_to_stamp(ns), level, message, {
             K.STATUS: status, K.ITERATIONS: '0', K.SOLVE_TIME: 'nan', K.FALLBACK: 'midships',
             K.DELTA_COMMAND: _number(SAFE_RUDDER)},
-            self._input_age(ns) if input_age is None else input_age)
+            self._input_age() if input_age is None else input_age)
 
     def _check_stale(self) -> None:
-        """Command midships and report when odometry is older than ``stale_timeout`` s."""
+        """Command midships and report when odometry arrived longer than ``stale_timeout`` ago."""
         now = self.get_clock().now().nanoseconds
-        if now == 0 or self._newest_odom is None:
+        age = self._matcher.odometry_age(now)
+        if now == 0 or age is None or age <= self._params.get(ControllerConfig).stale_timeout:
             return
-        age = (now - self._newest_odom) * 1e-9
-        if age <= self._params.get(ControllerConfig).stale_timeout:
-            return
-        message = f'stale odometry: newest is {age:.3f} s old: rudder midships'
+        message = f'stale odometry: newest arrived {age:.3f} s ago: rudder midships'
         self.get_logger().warning(message, throttle_duration_sec=5.0)
         self._publish_command(SAFE_RUDDER)
-        self._publish_diagnostics(nanoseconds_to_stamp(now), DiagnosticStatus.ERROR, message,
-                                  {K.STATUS: 'stale_input', K.ITERATIONS: '0',
-                                   K.SOLVE_TIME: 'nan', K.FALLBACK: 'midships',
-                                   K.DELTA_COMMAND: _number(SAFE_RUDDER)}, age)
+        # Stamped in the stamps' own time: the newest odometry stamp plus its age.
+        stamp = self._matcher.newest_odometry() + round(age * 1e9)
+        self._publish_diagnostics(nanoseconds_to_stamp(stamp), DiagnosticStatus.ERROR,
+                                  message, {K.STATUS: 'stale_input', K.ITERATIONS: '0',
+                                            K.SOLVE_TIME: 'nan', K.FALLBACK: 'midships',
+                                            K.DELTA_COMMAND: _number(SAFE_RUDDER)}, age)
 
     # Output ------------------------------------------------------------------------------
 
