@@ -168,11 +168,13 @@ def read_messages(path: str | Path, topics: Iterable[str] = TOPICS) -> tuple[dic
 
     """
     wanted = set(topics)
-    recording = read_recording(path, wanted)
-    messages = {c.relative(t): [] for t in recording.topics if c.relative(t) in wanted}
+    recording = read_recording(path, wanted, namespace_of=c.ODOM)
+    prefix = len(recording.namespace)
+    messages = {c.relative(t[prefix:]): [] for t in recording.topics
+                if t.startswith(recording.namespace) and c.relative(t[prefix:]) in wanted}
     warnings = []
     for topic, series in recording.messages.items():
-        name = c.relative(topic)
+        name = c.relative(topic[prefix:])
         recorded = recording.topics.get(topic, '')
         if c.TOPIC_TYPES.get(name, recorded) != recorded:
             warnings.append(f'{name}: recorded as {recorded or "an unknown type"}, the graph '

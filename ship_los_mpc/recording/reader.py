@@ -87,6 +87,8 @@ class Recording:
         Topic -> messages that did not decode with the topic's schema.
     expected_messages : int or None
         Message count of the file's statistics record, if it was read.
+    namespace : str
+        The graph's namespace found with ``namespace_of`` (``''``: the root).
 
     """
 
@@ -105,6 +107,7 @@ class Recording:
     skipped_bytes: int = 0
     undecodable: dict[str, int] = field(default_factory=dict)
     expected_messages: int | None = None
+    namespace: str = ''
 
     @property
     def message_count(self) -> int:
@@ -183,7 +186,8 @@ def _rclpy_decoder(type_name: str) -> Callable[[bytes], Any] | None:
 
 
 def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
-                   decoder: str = 'auto', validate_crcs: bool = True) -> Recording:
+                   decoder: str = 'auto', validate_crcs: bool = True,
+                   namespace_of: str | None = None) -> Recording:
     """
     Read a recording, complete, truncated or damaged, in bounded memory.
 
@@ -197,6 +201,10 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
         ``'auto'``, ``'rclpy'``, ``'mcap_ros2'`` or ``'raw'`` (CDR bytes).
     validate_crcs : bool
         Check chunk CRCs, so a torn chunk is skipped instead of decoded.
+    namespace_of : str or None
+        A topic (``odom``) whose one channel tells the namespace the graph was recorded in
+        (``/v1/odom``: ``/v1``); ``topics`` are then taken relative to it and
+        :attr:`Recording.namespace` is set. None: ``topics`` are taken as they are.
 
     Returns
     -------
@@ -252,6 +260,10 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
     first_schema: dict[str, int] = {}
     for channel in channels.values():
         first_schema.setdefault(channel.topic, channel.schema_id)
+    if namespace_of is not None:
+        recording.namespace = _namespace(recording, channels.values(), namespace_of)
+        if wanted is not None:
+            wanted = {recording.namespace + t for t in wanted}
     for channel_id, series in raw.items():
         channel = channels.get(channel_id)
         if channel is None:
@@ -278,6 +290,15 @@ def read_recording(path: str | os.PathLike, topics: Iterable[str] | None = None,
     for series in recording.messages.values():
         series.sort(key=lambda item: item[0])
     return recording
+
+
+def _namespace(recording: Recording, channels, anchor: str) -> str:
+    suffix = _qualified(anchor)
+    found = sorted({ch.topic[:-len(suffix)] for ch in channels if ch.topic.endswith(suffix)})
+    if len(found) > 1:
+        recording.damage.append(f'{suffix} recorded in several namespaces '
+                                f'({", ".join(ns or "/" for ns in found)}): the first is used')
+    return found[0] if found else ''
 
 
 def _add_channel(recording: Recording, channels: dict, record: Channel) -> None:

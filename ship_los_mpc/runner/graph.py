@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import json
 import math
 import os
@@ -111,6 +111,10 @@ FINAL_GRACE = 2.0
 #: What a step without a guidance or controller status reads as.
 NO_GUIDANCE = GuidanceStatus.from_values({})
 NO_CONTROLLER = ControllerStatus.from_values({})
+#: Wall-clock seconds of one pass of the run loop (a node's exit is seen within it).
+POLL_PERIOD = 0.05
+#: Wall-clock seconds a node may stay stopped (SIGSTOP) before the run fails.
+STOPPED_TIMEOUT = 2.0
 
 
 @dataclass(frozen=True)
@@ -132,11 +136,16 @@ class NodeSpec:
     odom_subscriber : bool
         The node subscribes to ``odom``: the simulator waits for it before step 0.
     ready_topics : tuple of str
-        Topics (absolute names) the node must have subscribed to before the simulator
-        starts, for example a recorder's topics of guidance and controller.
+        Topics (names relative to the graph's namespace) the node must have subscribed to
+        before the simulator starts, for example a recorder's topics of guidance and
+        controller.
     remappings : mapping
         Topic remappings ``{from: to}`` (``-r from:=to``), for example ``odom`` to
         ``odom/filtered`` behind the state estimator.
+    prefix : tuple of str
+        Command the node's command line is appended to, for example
+        ``('ip', 'netns', 'exec', 'sim')`` to run it in another network namespace (the
+        command must exec the node, so that its pid is the node's).
 
     """
 
@@ -147,6 +156,7 @@ class NodeSpec:
     odom_subscriber: bool = False
     ready_topics: tuple = ()
     remappings: Mapping[str, str] = field(default_factory=dict)
+    prefix: tuple = ()
 
 
 def recorder_node(output: Path) -> NodeSpec:
@@ -161,9 +171,8 @@ def recorder_node(output: Path) -> NodeSpec:
     """
     return NodeSpec(c.MCAP_RECORDER, parameters={'output': str(output), 'overwrite': True},
                     odom_subscriber=True,
-                    ready_topics=tuple(c.absolute(topic) for topic in (
-                        c.RUDDER_COMMAND, c.ACTIVE_SEGMENT, c.LOS_POINT, c.PREDICTED_PATH,
-                        c.DIAGNOSTICS)))
+                    ready_topics=(c.RUDDER_COMMAND, c.ACTIVE_SEGMENT, c.LOS_POINT,
+                                  c.PREDICTED_PATH, c.DIAGNOSTICS))
 
 
 def discovery_environment(directory: Path,
@@ -205,26 +214,82 @@ def _ros_value(value: Any) -> str:
     return str(value)
 
 
-def node_command(spec: NodeSpec, params_file: Optional[str]) -> list[str]:
+def _overrides(spec: NodeSpec) -> dict[str, Any]:
+    overrides = dict(spec.parameters)
+    if spec.sim_time:
+        overrides = {'use_sim_time': True, **overrides}
+    return overrides
+
+
+def node_command(spec: NodeSpec, params_file: Optional[str], namespace: str = '') -> list[str]:
     """
-    Return the full command line of a node: executable and ``--ros-args``.
+    Return the full command line of a node: prefix, executable and ``--ros-args``.
 
     The overrides are scoped to the node (``-p <node>:<name>:=<value>``): rclpy applies a
     file's ``/**`` values first and then the node's own section, whatever the order of the
     arguments, and an unscoped ``-p`` counts as ``/**``, so it would lose against the file's
     section of the node (``vessel_simulator: mode: lockstep`` against ``--realtime``).
+    In a ``namespace`` (``/v1``) the node runs with ``-r __ns:=/v1`` and ``/clock``
+    remapped to ``/v1/clock``; rcl matches neither plain node sections of a file nor
+    scoped ``-p`` rules to a namespaced node, so ``params_file`` must then be the file of
+    :func:`namespaced_params_file`, which holds the overrides too.
     """
-    command = executable_command(spec.name) + ['--ros-args']
+    command = list(spec.prefix) + executable_command(spec.name) + ['--ros-args']
     if spec.params_file and params_file is not None:
         command += ['--params-file', str(params_file)]
-    overrides = dict(spec.parameters)
-    if spec.sim_time:
-        overrides = {'use_sim_time': True, **overrides}
-    for key, value in overrides.items():
-        command += ['-p', f'{spec.name}:{key}:={_ros_value(value)}']
+    if namespace:
+        command += ['-r', f'__ns:={namespace}', '-r', f'{c.CLOCK}:={namespace}{c.CLOCK}']
+    else:
+        for key, value in _overrides(spec).items():
+            command += ['-p', f'{spec.name}:{key}:={_ros_value(value)}']
     for source, target in spec.remappings.items():
         command += ['-r', f'{source}:={target}']
     return command
+
+
+def normalise_namespace(namespace: str) -> str:
+    """
+    Return a graph namespace as ``/name`` (``''`` for the root namespace).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``namespace`` when it is not a valid ROS namespace.
+
+    """
+    text = namespace.strip().rstrip('/')
+    if not text:
+        return ''
+    text = text if text.startswith('/') else '/' + text
+    parts = text[1:].split('/')
+    if any(not part or not (part[0].isalpha() or part[0] == '_') or
+           not all(ch.isalnum() or ch == '_' for ch in part) for part in parts):
+        raise ConfigError('namespace', f'{namespace!r} is not a ROS namespace (letters, '
+                          'digits and underscores, not starting with a digit)')
+    return text
+
+
+def namespaced_params_file(params_file: str, namespace: str, specs: Sequence[NodeSpec],
+                           path: Path) -> Path:
+    """
+    Write the parameter file of a graph in ``namespace`` and return its path.
+
+    Every node section ``name`` of ``params_file`` becomes ``/<namespace>/name`` (the
+    ``/**`` section stays) and the overrides of ``specs`` (``use_sim_time``, the
+    simulator's mode) are merged into their node's section.
+    """
+    import yaml
+    with open(params_file) as stream:
+        document = yaml.safe_load(stream) or {}
+    out = {}
+    for key, section in document.items():
+        name = str(key)
+        out[name if name.startswith('/') else f'{namespace}/{name}'] = section
+    for spec in specs:
+        section = out.setdefault(f'{namespace}/{spec.name}', {})
+        section.setdefault('ros__parameters', {}).update(_overrides(spec))
+    path.write_text(yaml.safe_dump(out, sort_keys=False))
+    return path
 
 
 class _Stop(Exception):
@@ -244,10 +309,12 @@ class _Processes:
         self.running: dict[str, subprocess.Popen] = {}
         self._logs = []
 
-    def start(self, spec: NodeSpec, params_file: Optional[str]) -> subprocess.Popen:
+    def start(self, spec: NodeSpec, params_file: Optional[str],
+              namespace: str = '') -> subprocess.Popen:
         log = open(self._log_dir / f'{spec.name}.log', 'wb')
         self._logs.append(log)
-        process = subprocess.Popen(node_command(spec, params_file), stdin=subprocess.DEVNULL,
+        process = subprocess.Popen(node_command(spec, params_file, namespace),
+                                   stdin=subprocess.DEVNULL,
                                    stdout=log, stderr=subprocess.STDOUT, env=self._env,
                                    start_new_session=True)
         self.running[spec.name] = process
@@ -259,6 +326,19 @@ class _Processes:
             code = process.poll()
             if code is not None:
                 return name, code
+        return None
+
+    def stopped(self) -> Optional[str]:
+        """Return the name of a child that is stopped (SIGSTOP, SIGTSTP), if any."""
+        for name, process in self.running.items():
+            try:
+                with open(f'/proc/{process.pid}/stat') as stream:
+                    # The state follows the parenthesised command name.
+                    state = stream.read().rpartition(')')[2].split()[0]
+            except (OSError, IndexError):
+                continue
+            if state in ('T', 't'):
+                return name
         return None
 
     @staticmethod
@@ -287,6 +367,8 @@ class _Processes:
                 break
             for process in alive:
                 self._signal(process, signum)
+                # A stopped node acts on SIGINT only once it continues.
+                self._signal(process, signal.SIGCONT)
             self._wait(alive, timeout)
         # Reap the rest of each group (grandchildren, if any).
         for process in group:
@@ -317,7 +399,7 @@ def time_limit_stamp(control_period: float, time_limit: float) -> int:
 class _Monitor:
     """In-process rclpy node that records the run and detects its end."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, namespace: str = '') -> None:
         import rclpy
         from rclpy.node import Node
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -330,7 +412,8 @@ class _Monitor:
         self._rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node('ship_los_mpc_runner', context=self.context,
+        self.namespace = namespace or '/'
+        self.node = Node('ship_los_mpc_runner', namespace=self.namespace, context=self.context,
                          start_parameter_services=False)
         from ship_los_mpc.nodes.common import make_executor
         # The events executor: the monitor takes four messages a step, on the same two
@@ -411,15 +494,18 @@ class _Monitor:
         self.executor.spin_once(timeout_sec=timeout)
 
     def node_names(self) -> set[str]:
-        return {name for name, _ in self.node.get_node_names_and_namespaces()}
+        """Return the names of the nodes in the monitor's namespace."""
+        return {name for name, namespace in self.node.get_node_names_and_namespaces()
+                if namespace == self.namespace}
 
     def subscribed(self, node_name: str, topics: Sequence[str]) -> bool:
+        """Return True if the node subscribed to every topic (names relative to the graph)."""
         try:
             names = {name for name, _ in self.node.get_subscriber_names_and_types_by_node(
-                node_name, '/')}
+                node_name, self.namespace)}
         except Exception:  # the node is not in the graph yet
             return False
-        return all(topic in names for topic in topics)
+        return all(self.node.resolve_topic_name(topic) in names for topic in topics)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -506,7 +592,8 @@ class _SignalTrap:
 
 def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bool = False,
               extra_nodes: Sequence[NodeSpec] = (), wall_timeout: Optional[float] = None,
-              stall_timeout: Optional[float] = None,
+              stall_timeout: Optional[float] = None, namespace: str = '',
+              prefixes: Optional[Mapping[str, Sequence[str]]] = None,
               log: Callable[[str], None] = print) -> int:
     """
     Run a scenario through the node graph and write its log.
@@ -533,7 +620,15 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
     stall_timeout : float, optional
         Wall-clock time without a new odometry step after which the graph counts as
         failed, s (default: 30 s plus five lockstep timeouts, or five control periods
-        of wall time in realtime).
+        of wall time in realtime). A node that exits is reported at once (within
+        :data:`POLL_PERIOD`), a node that is stopped (SIGSTOP) after
+        :data:`STOPPED_TIMEOUT`.
+    namespace : str
+        Run the graph (and the runner's monitor) in this ROS namespace (``/v1``), with
+        ``/clock`` remapped into it, so several graphs share one ROS domain; default the
+        root namespace.
+    prefixes : mapping, optional
+        Node name -> command prefix (see :attr:`NodeSpec.prefix`).
     log : callable
         Receives progress lines.
 
@@ -545,9 +640,13 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
         interrupted by SIGINT or SIGTERM. ``trajectory.csv`` is written whenever a step
         was recorded.
 
+    Without ``/clock`` (the simulator's ``publish_clock`` false) the nodes run on the wall
+    clock (``use_sim_time`` false).
+
     """
     try:
         scenario = load_scenario(params_file)
+        namespace = normalise_namespace(namespace)
     except ConfigError as error:
         log(f'invalid parameter file: {error}')
         return EXIT_CONFIG
@@ -565,9 +664,9 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
         filtered = {c.ODOM: c.ODOM_FILTERED}
         extras.append(NodeSpec(c.STATE_ESTIMATOR, odom_subscriber=True))
         core = [NodeSpec(c.LOS_GUIDANCE, remappings=filtered,
-                         ready_topics=(c.absolute(c.ODOM_FILTERED),)),
+                         ready_topics=(c.ODOM_FILTERED,)),
                 NodeSpec(c.MPC_CONTROLLER, remappings=filtered,
-                         ready_topics=(c.absolute(c.ODOM_FILTERED),))]
+                         ready_topics=(c.ODOM_FILTERED,))]
     else:
         core = [NodeSpec(c.LOS_GUIDANCE), NodeSpec(c.MPC_CONTROLLER)]
     # The runner's monitor, the extras that read odom, guidance and controller unless
@@ -577,6 +676,15 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
     nodes = extras + core
     simulator = NodeSpec(c.VESSEL_SIMULATOR, sim_time=False, parameters={
         'mode': mode, 'wait_for_subscribers': odom_subscribers})
+    if not sim_config.publish_clock:
+        nodes = [replace(spec, sim_time=False) for spec in nodes]
+    prefixes = prefixes or {}
+    nodes = [replace(spec, prefix=tuple(prefixes.get(spec.name, spec.prefix)))
+             for spec in nodes]
+    simulator = replace(simulator, prefix=tuple(prefixes.get(simulator.name, ())))
+    if namespace:
+        params_file = str(namespaced_params_file(params_file, namespace,
+                                                 nodes + [simulator], log_dir / 'params.yaml'))
     if stall_timeout is None:
         if mode == 'realtime':
             stall_timeout = 30.0 + 5.0 * scenario.shared.control_period / \
@@ -600,9 +708,9 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
             # The runner's own participant announces itself like the nodes do (Fast DDS
             # reads the profile when the process creates its first participant).
             with environment(discovery):
-                monitor = _Monitor(scenario)
+                monitor = _Monitor(scenario, namespace)
             code, message = _run(scenario, params_file, nodes, simulator, processes, monitor,
-                                 trap, wall_timeout, stall_timeout, log)
+                                 trap, wall_timeout, stall_timeout, log, namespace)
         except _Stop as stop:
             code, message = stop.code, str(stop)
         finally:
@@ -629,8 +737,9 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
 def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
          simulator: NodeSpec, processes: _Processes, monitor: _Monitor, trap: _SignalTrap,
          wall_timeout: Optional[float], stall_timeout: float,
-         log: Callable[[str], None]) -> tuple[int, str]:
+         log: Callable[[str], None], namespace: str = '') -> tuple[int, str]:
     started = time.monotonic()
+    stopped_since: dict[str, float] = {}
 
     def check(phase: str) -> None:
         if trap.signum is not None:
@@ -643,12 +752,19 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
                             f'see logs/{name}.log)')
             raise _Stop(EXIT_GRAPH_FAILURE, f'{name} exited with code {returncode} while '
                         f'{phase} (see logs/{name}.log)')
+        name = processes.stopped()
+        if name is None:
+            stopped_since.clear()
+        elif time.monotonic() - stopped_since.setdefault(name, time.monotonic()) > \
+                STOPPED_TIMEOUT:
+            raise _Stop(EXIT_GRAPH_FAILURE, f'{name} is stopped (SIGSTOP?) for more than '
+                        f'{STOPPED_TIMEOUT} s while {phase}')
         if wall_timeout is not None and time.monotonic() - started > wall_timeout:
             raise _Stop(EXIT_GRAPH_FAILURE, f'wall-clock limit of {wall_timeout} s reached '
                         f'while {phase}')
 
     for spec in nodes:
-        processes.start(spec, params_file)
+        processes.start(spec, params_file, namespace)
     expected = {spec.name for spec in nodes}
     deadline = time.monotonic() + STARTUP_TIMEOUT
     while True:
@@ -661,15 +777,15 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
         if time.monotonic() > deadline:
             raise _Stop(EXIT_GRAPH_FAILURE, f'nodes {sorted(expected - monitor.node_names())} '
                         f'did not appear within {STARTUP_TIMEOUT} s')
-        monitor.spin_once(0.05)
-    processes.start(simulator, params_file)
+        monitor.spin_once(POLL_PERIOD)
+    processes.start(simulator, params_file, namespace)
     log(f'{scenario.name}: graph started ({", ".join(sorted(expected | {simulator.name}))})')
     monitor.last_progress = time.monotonic()
 
     final_seen_at = None
     while True:
         check('running')
-        monitor.spin_once(0.05)
+        monitor.spin_once(POLL_PERIOD)
         final = monitor.final_stamp()
         if final is not None:
             row = monitor.rows[final]
@@ -697,8 +813,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--out', required=True)
     parser.add_argument('--realtime', action='store_true')
     parser.add_argument('--record', action='store_true')
+    parser.add_argument('--namespace', default='')
     args = parser.parse_args(argv)
-    return run_graph(args.params_file, args.out, realtime=args.realtime, record=args.record)
+    return run_graph(args.params_file, args.out, realtime=args.realtime, record=args.record,
+                     namespace=args.namespace)
 
 
 if __name__ == '__main__':

@@ -83,10 +83,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a parameter file through the node graph (separate processes, DDS)."""
     from ship_los_mpc.core.scenario import load_scenario
-    from ship_los_mpc.runner.graph import run_graph
+    from ship_los_mpc.runner.graph import normalise_namespace, run_graph
     load_scenario(args.params_file)  # fail before starting processes on a bad file
     return run_graph(args.params_file, args.out, realtime=args.realtime,
-                     record=not args.no_record)
+                     record=not args.no_record,
+                     namespace=normalise_namespace(args.namespace))
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -209,6 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--out', required=True)
     p.add_argument('--realtime', action='store_true', help='pace by the wall clock')
     p.add_argument('--no-record', action='store_true', help='do not start mcap_recorder')
+    p.add_argument('--namespace', default='', metavar='NS',
+                   help='run the graph in ROS namespace NS (e.g. /v1), /clock remapped into '
+                   'it, so several graphs share one ROS domain')
     p.set_defaults(func=cmd_run)
     p = sub.add_parser('report', help=cmd_report.__doc__)
     p.add_argument('recordings', nargs='+')
