@@ -148,7 +148,8 @@ def test_nodes_on_the_wall_clock_report_a_dead_simulator_and_command_midships(
     # guidance and controller on the wall clock (use_sim_time false). A second
     # controller left on simulated time says that it sees no /clock.
     params = write_params(tmp_path / 'p.yaml', simulator={
-        'mode': 'realtime', 'publish_clock': False, 'time_limit': 600.0},
+        'mode': 'realtime', 'publish_clock': False, 'time_limit': 600.0,
+        'real_time_factor': 4.0},
         controller={'stale_timeout': 1.0})
     commands = ros.collect(Float64, 'rudder/command', DEEP)
     diagnostics = ros.collect(DiagnosticArray, 'diagnostics', DEEP)

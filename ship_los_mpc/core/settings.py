@@ -121,6 +121,9 @@ class SimulatorConfig:
                                    'realtime mode', low=0.01, high=1000.0)
     lockstep_timeout: float = item(2.0, 's', 'Wall-clock wait for a command in lockstep '
                                    'before holding the last one', low=0.01, high=600.0)
+    command_timeout: float = item(0.0, 's', 'Simulated time without a new rudder/command '
+                                  'after which the rudder goes midships (0: hold the last '
+                                  'command for ever)', low=0.0, high=1e6)
     time_limit: float = item(600.0, 's', 'Simulated time after which a run stops', low=0.0,
                              high=1e6, read_only=True)
     publish_clock: bool = item(True, '1', 'Publish /clock (the other nodes run with '

@@ -37,6 +37,9 @@ The node never runs on simulated time itself (it is the clock source): a
 ``use_sim_time: true`` given to it, for example from a ``/**`` section, is turned off with
 a warning. After ``time_limit`` it publishes nothing further. A non-finite command, or one
 beyond a right angle, is ignored (the last good command is held) and logged, throttled.
+With ``command_timeout`` > 0 a command older than that (simulated time since it arrived)
+is replaced by midships (0 rad), with a warning: the simulator holds the last command
+through a short gap and puts the rudder midships when the gap lasts.
 """
 
 from __future__ import annotations
@@ -174,6 +177,7 @@ class VesselSimulatorNode(Node):
 
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._command = 0.0
+        self._command_time = 0.0
         self._commanded = False
         self._stopped = False
         self._started = False
@@ -262,6 +266,7 @@ class VesselSimulatorNode(Node):
         value = float(msg.data)
         if abs(value) <= ABSURD_COMMAND:
             self._command = value
+            self._command_time = self._sim.time
         else:
             self.get_logger().warning(f'ignoring rudder/command {value}: not a rudder angle '
                                       f'(non-finite or beyond {ABSURD_COMMAND:.4f} rad); '
@@ -275,7 +280,15 @@ class VesselSimulatorNode(Node):
 
     def _advance(self) -> None:
         self._apply_config()
-        self._sim.step(self._command)
+        timeout = self._params.get(SimulatorConfig).command_timeout
+        command = self._command
+        if timeout > 0.0 and self._sim.time - self._command_time > timeout:
+            command = 0.0
+            self.get_logger().warning(
+                f'no rudder/command for {self._sim.time - self._command_time:.3f} s '
+                f'(simulated, more than command_timeout {timeout} s) at t = '
+                f'{self._sim.time:.3f} s: rudder midships', throttle_duration_sec=5.0)
+        self._sim.step(command)
         self._step_index += 1
         self._publish_state()
 
