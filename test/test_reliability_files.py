@@ -255,3 +255,30 @@ def test_duplicate_channels_keep_the_first_definition(tmp_path):
     # The Float64 on the twin channel does not become odometry in the report's log.
     run = load_recording(path)
     assert run.log['t'].size <= 2
+
+
+def test_chunk_like_bytes_inside_an_index_record_are_not_taken_for_a_chunk(tmp_path):
+    # A message index whose entries happen to hold the bytes of a consistent (empty)
+    # chunk: the record ends where the next one starts, so it is trusted as it is.
+    fake_chunk = bytes([0x06]) + struct.pack('<QQQQII', 40, 0, 0, 0, 0, 0) + \
+        struct.pack('<Q', 0)
+    index = bytes([0x07]) + struct.pack('<Q', 6 + len(fake_chunk)) + \
+        struct.pack('<HI', 1, len(fake_chunk)) + fake_chunk
+    odom = Channel(id=1, schema_id=1, topic='/odom', message_encoding='cdr', metadata={})
+    builder = RecordBuilder()
+    Header(profile='ros2', library='test').write(builder)
+    _schema(1, 'nav_msgs/msg/Odometry').write(builder)
+    odom.write(builder)
+    Message(channel_id=1, sequence=0, log_time=1, publish_time=1, data=_odom(1.0)).write(
+        builder)
+    head = builder.end()
+    builder = RecordBuilder()
+    Message(channel_id=1, sequence=1, log_time=2, publish_time=2, data=_odom(2.0)).write(
+        builder)
+    DataEnd(data_section_crc=0).write(builder)
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
+    path = tmp_path / 'index.mcap'
+    path.write_bytes(MAGIC + head + index + builder.end() + MAGIC)
+    recording = read_recording(path)
+    assert recording.damage == [] and recording.complete
+    assert [m.header.stamp.sec for _, m in recording.messages['/odom']] == [1, 2]

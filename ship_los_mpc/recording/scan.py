@@ -251,9 +251,10 @@ class _Walk:
                 following = yield from self._chunk(pos, length)
                 pos = following
                 continue
-            inside = self._chunk_within(pos, end)
+            inside = None if self._plausible_record(end) else self._chunk_within(pos, end)
             if inside is not None:
-                # A length grown by damage would step over intact chunks.
+                # A length grown by damage would step over intact chunks: when no record
+                # follows where this one claims to end, look for a chunk inside it.
                 yield Damage(pos, inside - pos, f'{Opcode(opcode).name.lower()} record at '
                              f'offset {pos} claims {length} bytes, over the chunk at '
                              f'offset {inside}')
@@ -283,6 +284,15 @@ class _Walk:
                         return
                     yield record
             pos = end
+
+    def _plausible_record(self, pos: int) -> bool:
+        """Return True if a record can start at ``pos``: known opcode, length in the file."""
+        if pos == self.size:
+            return True
+        if self.size - pos < _RECORD_HEADER or self.buf[pos] not in _KNOWN:
+            return False
+        (length,) = struct.unpack_from('<Q', self.buf, pos + 1)
+        return length <= self.size - pos - _RECORD_HEADER
 
     def _chunk_within(self, pos: int, end: int):
         """Return the first offset in (pos, end) where a chunk provably starts, or None."""

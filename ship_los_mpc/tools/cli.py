@@ -90,6 +90,19 @@ def cmd_run(args: argparse.Namespace) -> int:
                      namespace=normalise_namespace(args.namespace))
 
 
+def cmd_soak(args: argparse.Namespace) -> int:
+    """Run a long realtime soak with live parameter changes and the recorder; check it."""
+    from ship_los_mpc.core.scenario import config_dir
+    from ship_los_mpc.runner.soak import run_soak
+    params = args.params_file or str(config_dir() / 'mariner_los.yaml')
+    result = run_soak(params, Path(args.out), hours=args.hours,
+                      real_time_factor=args.real_time_factor,
+                      change_period=args.change_period, max_growth_mb=args.max_growth_mb)
+    for problem in result.problems:
+        print(f'soak problem: {problem}', file=sys.stderr)
+    return 0 if not result.problems else 1
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     """Write figures and the metrics table from recordings."""
     from ship_los_mpc.recording.report import write_report
@@ -214,6 +227,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help='run the graph in ROS namespace NS (e.g. /v1), /clock remapped into '
                    'it, so several graphs share one ROS domain')
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser('soak', help=cmd_soak.__doc__)
+    p.add_argument('params_file', nargs='?', default=None,
+                   help='scenario (default: the shipped mariner_los.yaml)')
+    p.add_argument('--out', default='runs/soak')
+    p.add_argument('--hours', type=float, default=2.0, help='simulated hours (default 2)')
+    p.add_argument('--real-time-factor', type=float, default=20.0)
+    p.add_argument('--change-period', type=float, default=3.0,
+                   help='wall seconds between live parameter changes')
+    p.add_argument('--max-growth-mb', type=float, default=None,
+                   help='fail if a node grows more than this after warm-up')
+    p.set_defaults(func=cmd_soak)
     p = sub.add_parser('report', help=cmd_report.__doc__)
     p.add_argument('recordings', nargs='+')
     p.add_argument('--out', required=True)
