@@ -329,7 +329,7 @@ class _Processes:
         return None
 
     def stopped(self) -> Optional[str]:
-        """Return the name of a child that is stopped (SIGSTOP, SIGTSTP), if any."""
+        """Return the name of a child in the stopped state (SIGSTOP, SIGTSTP), if any."""
         for name, process in self.running.items():
             try:
                 with open(f'/proc/{process.pid}/stat') as stream:

@@ -164,8 +164,8 @@ def _children(parent: int) -> list[tuple[int, str]]:
         if int(stat.rpartition(')')[2].split()[1]) != parent:
             continue
         names = [Path(part.decode(errors='replace')).name for part in cmdline[:3]]
-        name = next((n for n in names if n in (c.VESSEL_SIMULATOR, c.LOS_GUIDANCE,
-                                              c.MPC_CONTROLLER, c.MCAP_RECORDER)), None)
+        nodes = (c.VESSEL_SIMULATOR, c.LOS_GUIDANCE, c.MPC_CONTROLLER, c.MCAP_RECORDER)
+        name = next((n for n in names if n in nodes), None)
         if name is not None:
             found.append((int(entry.name), name))
     return found
