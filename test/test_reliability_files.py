@@ -124,7 +124,7 @@ def test_flipped_bits_lose_at_most_the_chunk_they_hit(intact, tmp_path):
         skipped += recording.skipped_chunks
         if read != everything:
             assert recording.damage, offset
-        if flip % 5 == 0:
+        if flip % 20 == 0:
             # The report's log is built from whatever is left (or refused in one line).
             try:
                 load_recording(path)

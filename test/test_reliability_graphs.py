@@ -173,7 +173,7 @@ def test_nodes_on_the_wall_clock_report_a_dead_simulator_and_command_midships(
               '-r', 'rudder/command:=unused/command', '-r', 'diagnostics:=unused/diagnostics',
               '-r', 'mpc/predicted_path:=unused/path', '-r', 'mpc/los_parameter:=unused/l',
               '-p', 'use_sim_time:=true')
-        time.sleep(2.0)
+        time.sleep(1.0)
         start('vessel_simulator', 'vessel_simulator')
         assert ros.spin_until(lambda: len([v for _, v, _ in control()
                                            if v['status'] == 'solved']) >= 10, timeout=60)

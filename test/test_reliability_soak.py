@@ -1,4 +1,5 @@
-"""The short soak of CI: realtime at a high factor, live changes, recorder on, then checked.
+"""
+The short soak of CI: realtime at a high factor, live changes, recorder on, then checked.
 
 The long one (two simulated hours) is ``ship-los-mpc soak`` (README, docs/reliability.md).
 """
