@@ -72,8 +72,8 @@ from ship_los_mpc.contract import ControllerKey as K, diagnostic_bool
 from ship_los_mpc.contract import diagnostic_number as _number, stamp_to_nanoseconds
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.controller import Controller
-from ship_los_mpc.core.reference import control_input, predicted_positions
 from ship_los_mpc.core.input_matching import IMPLAUSIBLE, InputMatcher, INVALID
+from ship_los_mpc.core.reference import control_input, predicted_positions
 from ship_los_mpc.core.settings import check_controller_timing, ControllerConfig, SharedConfig
 from ship_los_mpc.nodes.common import all_finite, configured_prediction_vessel, header, \
     LATCHED_QOS, \
