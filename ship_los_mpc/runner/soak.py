@@ -251,7 +251,7 @@ def check_recording(path: Path, steps_expected: int, period: float) -> tuple[dic
             'controller_statuses': statuses}, problems
 
 
-def run_soak(params_file: str, out: Path, hours: float = 2.0, real_time_factor: float = 20.0,
+def run_soak(params_file: str, out: Path, hours: float = 2.0, real_time_factor: float = 10.0,
              change_period: float = 3.0, warmup: float = 0.2,
              max_growth_mb: Optional[float] = None, log=print) -> SoakResult:
     """

@@ -232,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='scenario (default: the shipped mariner_los.yaml)')
     p.add_argument('--out', default='runs/soak')
     p.add_argument('--hours', type=float, default=2.0, help='simulated hours (default 2)')
-    p.add_argument('--real-time-factor', type=float, default=20.0)
+    p.add_argument('--real-time-factor', type=float, default=10.0)
     p.add_argument('--change-period', type=float, default=3.0,
                    help='wall seconds between live parameter changes')
     p.add_argument('--max-growth-mb', type=float, default=None,
