@@ -38,7 +38,7 @@ def test_survey_route_alternates_lines():
 def test_short_soak_keeps_every_step_and_command(marker, tmp_path):  # noqa: F811
     out = tmp_path / 'soak'
     result = run_soak(str(REPO / 'config' / 'mariner_los.yaml'), out, hours=0.025,
-                      real_time_factor=20.0, change_period=0.5)
+                      real_time_factor=10.0, change_period=0.5)
     assert result.problems == []
     assert result.exit_code == 1 and result.steps == 46  # 90 s at T = 2 s, and step 0
     assert result.parameter_changes >= 4
