@@ -180,6 +180,11 @@ def test_nodes_on_the_wall_clock_report_a_dead_simulator_and_command_midships(
         return [values_of(d, CONTROL) + (seconds(d.header.stamp),) for d in diagnostics
                 if any(s.name == CONTROL for s in d.status)]
 
+    def stale_odometry():
+        return [(status, values, stamp) for status, values, stamp in control()
+                if values['status'] == 'stale_input' and
+                status.message.startswith('stale odometry')]
+
     try:
         start('los_guidance', 'los_guidance')
         start('mpc_controller', 'mpc_controller')
@@ -200,8 +205,7 @@ def test_nodes_on_the_wall_clock_report_a_dead_simulator_and_command_midships(
         processes['vessel_simulator'].send_signal(signal.SIGKILL)
         processes['vessel_simulator'].wait(timeout=10)
         count = len(commands)
-        assert ros.spin_until(lambda: any(v['status'] == 'stale_input' for _, v, _ in
-                                          control()) and len(commands) > count + 2,
+        assert ros.spin_until(lambda: stale_odometry() and len(commands) > count + 2,
                               timeout=20)
     finally:
         for process in processes.values():
@@ -213,8 +217,9 @@ def test_nodes_on_the_wall_clock_report_a_dead_simulator_and_command_midships(
                     process.kill()
         for log in logs.values():
             log.close()
-    (status, values, stamp), = [entry for entry in control()
-                                if entry[1]['status'] == 'stale_input'][:1]
+    # (At 4x a guidance answer late by a quarter of a wall second is a stale input by the
+    # stamps before the kill too; the check is on the timer's report of stale odometry.)
+    status, values, stamp = stale_odometry()[0]
     assert status.level == DiagnosticStatus.ERROR and values['fallback'] == 'midships'
     assert 1.0 < float(values['input_age']) < 10.0
     # Stamped in the stamps' time: the newest odometry stamp plus the age.

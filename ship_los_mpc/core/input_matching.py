@@ -224,7 +224,8 @@ class InputMatcher:
             newest = self._newest.get(part)
             answered_previous = newest is not None and self._previous_odom is not None \
                 and newest >= self._previous_odom
-            age = (stamp - (self._first_odom if newest is None else newest)) * 1e-9
+            since = newest if newest is not None else self._first_odom
+            age = (stamp - (stamp if since is None else since)) * 1e-9
             if age > self.stale_timeout and not answered_previous:
                 stale[part] = age
         if stale:
