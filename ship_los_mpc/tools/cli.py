@@ -23,6 +23,7 @@ import sys
 
 from ship_los_mpc.contract import EXIT_CONFIG, EXIT_FILE_ERROR
 from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.recording.reader import RecordingReadError
 
 
 def format_metrics(metrics: dict) -> str:
@@ -82,10 +83,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a parameter file through the node graph (separate processes, DDS)."""
     from ship_los_mpc.core.scenario import load_scenario
-    from ship_los_mpc.runner.graph import run_graph
+    from ship_los_mpc.runner.graph import normalise_namespace, run_graph
     load_scenario(args.params_file)  # fail before starting processes on a bad file
     return run_graph(args.params_file, args.out, realtime=args.realtime,
-                     record=not args.no_record)
+                     record=not args.no_record,
+                     namespace=normalise_namespace(args.namespace))
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    """Run a long realtime soak with live parameter changes and the recorder; check it."""
+    from ship_los_mpc.core.scenario import config_dir
+    from ship_los_mpc.runner.soak import run_soak
+    params = args.params_file or str(config_dir() / 'mariner_los.yaml')
+    result = run_soak(params, Path(args.out), hours=args.hours,
+                      real_time_factor=args.real_time_factor,
+                      change_period=args.change_period, max_growth_mb=args.max_growth_mb)
+    for problem in result.problems:
+        print(f'soak problem: {problem}', file=sys.stderr)
+    return 0 if not result.problems else 1
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -208,7 +223,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--out', required=True)
     p.add_argument('--realtime', action='store_true', help='pace by the wall clock')
     p.add_argument('--no-record', action='store_true', help='do not start mcap_recorder')
+    p.add_argument('--namespace', default='', metavar='NS',
+                   help='run the graph in ROS namespace NS (e.g. /v1), /clock remapped into '
+                   'it, so several graphs share one ROS domain')
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser('soak', help=cmd_soak.__doc__)
+    p.add_argument('params_file', nargs='?', default=None,
+                   help='scenario (default: the shipped mariner_los.yaml)')
+    p.add_argument('--out', default='runs/soak')
+    p.add_argument('--hours', type=float, default=2.0, help='simulated hours (default 2)')
+    p.add_argument('--real-time-factor', type=float, default=10.0)
+    p.add_argument('--change-period', type=float, default=3.0,
+                   help='wall seconds between live parameter changes')
+    p.add_argument('--max-growth-mb', type=float, default=None,
+                   help='fail if a node grows more than this after warm-up')
+    p.set_defaults(func=cmd_soak)
     p = sub.add_parser('report', help=cmd_report.__doc__)
     p.add_argument('recordings', nargs='+')
     p.add_argument('--out', required=True)
@@ -248,6 +277,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         # A file that cannot be read or written (read-only folder, full disk), said
         # plainly rather than as a traceback.
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_FILE_ERROR
+    except RecordingReadError as exc:
+        # A recording that is missing, not MCAP, or without one readable odometry message.
         print(f'error: {exc}', file=sys.stderr)
         return EXIT_FILE_ERROR
 
