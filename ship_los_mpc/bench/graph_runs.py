@@ -56,11 +56,12 @@ import numpy as np
 
 from ship_los_mpc.bench.common import config_file, ms, Stats, table
 from ship_los_mpc.bench.offline import timed_offline, with_time_limit
-from ship_los_mpc.contract import nanoseconds_to_sec_nanosec
+from ship_los_mpc.contract import BASE_FRAME, LOS_GUIDANCE, MAP_FRAME, MCAP_RECORDER, \
+    MPC_CONTROLLER, nanoseconds_to_sec_nanosec, ODOM, RUDDER_COMMAND, VESSEL_SIMULATOR
 from ship_los_mpc.core.scenario import load_scenario, LOG_COLUMNS, read_log_csv
 
 #: Executables of the graph, as run_graph names them.
-NODE_NAMES = ('vessel_simulator', 'los_guidance', 'mpc_controller', 'mcap_recorder')
+NODE_NAMES = (VESSEL_SIMULATOR, LOS_GUIDANCE, MPC_CONTROLLER, MCAP_RECORDER)
 #: Largest difference of a graph log column from the offline log counted as identical
 #: (the graph's time is the stamp in ns, the offline time a sum of periods).
 IDENTICAL = 1e-9
@@ -457,8 +458,8 @@ def _start_probe(probe: _Probe, env_dir: Path):
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
         node = Node('bench_latency_probe', context=context, start_parameter_services=False)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(Odometry, 'odom', probe.on_odom, qos)
-    node.create_subscription(Float64, 'rudder/command', probe.on_command, qos)
+    node.create_subscription(Odometry, ODOM, probe.on_odom, qos)
+    node.create_subscription(Float64, RUDDER_COMMAND, probe.on_command, qos)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -560,8 +561,8 @@ def _recorder_throughput(folder: Path, rate: float, count: int) -> tuple[int, in
             time.sleep(0.05)
         time.sleep(0.5)
         msg = Odometry()
-        msg.header.frame_id = 'map'
-        msg.child_frame_id = 'base_link'
+        msg.header.frame_id = MAP_FRAME
+        msg.child_frame_id = BASE_FRAME
         start = time.perf_counter()
         for i in range(count):
             target = start + i / rate
