@@ -34,11 +34,13 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml') + glob('config/*.json')),
+        ('share/' + PACKAGE + '/config/studies', glob('config/studies/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
     ],
     # rclpy and the message packages come from the ROS distribution (or, on a plain
     # Python machine, from requirements-ros.txt); they are not pip requirements here.
-    install_requires=['setuptools', 'numpy', 'scipy', 'osqp', 'mcap', 'PyYAML', 'matplotlib'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'osqp', 'mcap', 'PyYAML', 'matplotlib',
+                      'dask[distributed]', 'pyarrow', 'optuna', 'rich'],
     zip_safe=True,
     maintainer='ship_los_mpc maintainers',
     maintainer_email='maintainers@ship-los-mpc.org',

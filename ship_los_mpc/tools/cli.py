@@ -131,6 +131,18 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a parameter sweep or Monte Carlo study on Dask; rows written as runs finish."""
+    from ship_los_mpc.studies.sweep import sweep_main
+    return sweep_main(args)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Tune parameters with Optuna over a set of conditions, trials in parallel on Dask."""
+    from ship_los_mpc.studies.tune import tune_main
+    return tune_main(args)
+
+
 def parameter_table() -> str:
     """Return every parameter of every node as Markdown, from the configuration dataclasses."""
     from ship_los_mpc.core.config import iter_items
@@ -231,6 +243,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--jobs', type=int, default=2, help='worker processes (default 2)')
     p.add_argument('--figures', help='folder for the PNG figures (default: --out)')
     p.set_defaults(func=cmd_robustness)
+    p = sub.add_parser('sweep', help=cmd_sweep.__doc__)
+    p.add_argument('params_file', nargs='*', metavar='BASE.yaml',
+                   help='base parameter file(s); every point runs on each')
+    p.add_argument('--grid', action='append', default=[], metavar='SECTION.PARAM=V1,V2,...',
+                   help='swept values (the product of all grids is taken; repeatable)')
+    p.add_argument('--random', action='append', default=[], metavar='SECTION.PARAM=LO:HI',
+                   help='uniform random range, --samples draws (seeded; repeatable)')
+    p.add_argument('--samples', type=int, help='number of random draws')
+    p.add_argument('--seeds', type=int, help='repeat every point with N seeds of every '
+                   '*_seed item (measurement noise, waves)')
+    p.add_argument('--study', metavar='STUDY.yaml', help='study file (see README)')
+    p.add_argument('--set', action='append', metavar='SECTION.PARAM=VALUE',
+                   help='fixed override of every run, as for simulate (repeatable)')
+    p.add_argument('--out', required=True, help='results folder (resumed if it exists)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='external Dask scheduler, e.g. tcp://HOST:8786')
+    p.add_argument('--workers', type=int, help='LocalCluster worker processes (default: '
+                   'one per core; 0: in this process, no Dask)')
+    p.add_argument('--verify', type=int, default=0, metavar='K',
+                   help='rerun K random rows through the node graph and report the '
+                   'largest difference')
+    p.set_defaults(func=cmd_sweep)
+    p = sub.add_parser('tune', help=cmd_tune.__doc__)
+    p.add_argument('tune_file', metavar='TUNE.yaml')
+    p.add_argument('--out', required=True, help='results folder (resumed if it exists)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='external Dask scheduler, e.g. tcp://HOST:8786')
+    p.add_argument('--workers', type=int, help='LocalCluster worker processes (default: '
+                   'one per core; 0: in this process, no Dask)')
+    p.set_defaults(func=cmd_tune)
     p = sub.add_parser('bench', help=cmd_bench.__doc__)
     p.add_argument('which', nargs='*', help='benchmarks to run (default: all)')
     p.set_defaults(func=cmd_bench)

@@ -1,0 +1,61 @@
+"""
+Write a point of a study as a ROS 2 parameter file.
+
+The file is the base file with the point's overrides applied, every value typed as its item
+declares it (a float item is written as a float even if a study gave ``5``), so ``simulate``,
+``run`` and ``ros2 run ship_los_mpc <node> --ros-args --params-file`` accept it as it is.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from ship_los_mpc.core.scenario import read_parameter_file
+from ship_los_mpc.studies.items import resolve
+
+
+def _typed(address: str, value: Any) -> Any:
+    item = resolve(address)
+    value = item.check(value)
+    return list(value) if isinstance(value, tuple) else value
+
+
+def parameter_document(base: str | Path, overrides: Mapping[str, Any]) -> dict:
+    """Return the YAML document of ``base`` with ``overrides`` applied and typed."""
+    sections = read_parameter_file(base)
+    for address, value in overrides.items():
+        item = resolve(address)
+        sections.setdefault(item.section, {})[item.name] = _typed(item.key, value)
+    document = {}
+    for name, values in sections.items():
+        document[name] = {'ros__parameters': dict(values)}
+    return document
+
+
+def write_parameter_file(base: str | Path, overrides: Mapping[str, Any], path: str | Path,
+                         comment: str = '') -> Path:
+    """
+    Write ``base`` with ``overrides`` as a parameter file at ``path``.
+
+    Parameters
+    ----------
+    base : str or pathlib.Path
+        Parameter file the point starts from.
+    overrides : Mapping[str, Any]
+        ``{'section.param': value}`` as ``simulate --set`` takes them.
+    path : str or pathlib.Path
+        File to write.
+    comment : str
+        Lines written as a YAML comment at the top.
+
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = ''.join(f'# {line}\n' for line in comment.splitlines())
+    text = yaml.safe_dump(parameter_document(base, overrides), sort_keys=False,
+                          default_flow_style=None)
+    path.write_text(header + text)
+    return path
