@@ -54,8 +54,13 @@ def write_parameter_file(base: str | Path, overrides: Mapping[str, Any], path: s
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    header = ''.join(f'# {line}\n' for line in comment.splitlines())
-    text = yaml.safe_dump(parameter_document(base, overrides), sort_keys=False,
-                          default_flow_style=None)
-    path.write_text(header + text)
+    lines = [f'# {line}' for line in comment.splitlines()]
+    for section, body in parameter_document(base, overrides).items():
+        lines += [yaml.safe_dump(section).strip().removesuffix('...').strip() + ':',
+                  '  ros__parameters:']
+        for name, value in body['ros__parameters'].items():
+            text = yaml.safe_dump(value, default_flow_style=True, width=1 << 16)
+            lines.append(f'    {name}: {text.strip().removesuffix("...").strip()}')
+        lines.append('')
+    path.write_text('\n'.join(lines))
     return path
