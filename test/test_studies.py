@@ -1,6 +1,8 @@
 """
-Studies: sweep on every engine (external Dask cluster, LocalCluster, in-process), resume,
-a killed worker, refusal of bad studies, tuning, and verification through the node graph.
+Test the studies: sweep on every engine, resume, a killed worker, refusals, tune, verify.
+
+Engines: an external Dask cluster, a LocalCluster and this process. A killed worker, an
+interrupted study, refusal of bad studies, tuning and verification through the node graph.
 
 The oracle of every row is ``simulate`` of the same point; runs are kept short with
 ``vessel_simulator.time_limit`` so the module stays within about a minute.
@@ -16,11 +18,10 @@ import sys
 import time
 
 import pytest
-import yaml
-
 from ship_los_mpc.cli import main
 from ship_los_mpc.studies.runner import TIMING_COLUMNS
 from ship_los_mpc.studies.store import read_journal, read_parquet, rows_equal
+import yaml
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 BASE = str(CONFIG / 'paper_fixed_los.yaml')
@@ -57,7 +58,7 @@ def stop(process: subprocess.Popen) -> None:
 
 @pytest.fixture(scope='module')
 def cluster(tmp_path_factory):
-    """A ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1."""
+    """Start a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1."""
     from distributed import Client
     folder = tmp_path_factory.mktemp('dask')
     address = f'tcp://127.0.0.1:{free_port()}'
@@ -333,7 +334,8 @@ def test_bad_tune_file_is_refused(tmp_path, capsys, change, named):
 
 @pytest.mark.ros
 def test_verify_reruns_rows_through_the_node_graph(tmp_path, ros_domain):
-    args = ['--grid', 'los_guidance.lookahead=3.2,6.4', '--set', 'vessel_simulator.time_limit=10.0']
+    args = ['--grid', 'los_guidance.lookahead=3.2,6.4', '--set',
+            'vessel_simulator.time_limit=10.0']
     assert sweep(tmp_path, '--workers', '0', '--verify', '1', args=args) == 0
     report = (tmp_path / 'verify.md').read_text()
     largest = float(report.rsplit('Largest difference over 1 run(s): ', 1)[1].rstrip('.\n'))

@@ -11,10 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from ship_los_mpc.core.scenario import read_parameter_file
 from ship_los_mpc.studies.items import resolve
+import yaml
 
 
 def _typed(address: str, value: Any) -> Any:

@@ -31,10 +31,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import yaml
-
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.studies.items import Item, resolve
+import yaml
 
 #: Keys of a study file.
 STUDY_KEYS = ('name', 'base', 'set', 'grid', 'random', 'samples', 'seeds', 'paired_seeds',

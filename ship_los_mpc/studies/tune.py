@@ -43,7 +43,6 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-import yaml
 
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.scenario import apply_overrides, read_parameter_file
@@ -54,6 +53,7 @@ from ship_los_mpc.studies.progress import Progress
 from ship_los_mpc.studies.runner import COMPLETE, execute, FAILED, metric_names
 from ship_los_mpc.studies.spec import build_study, resolve_base, Study
 from ship_los_mpc.studies.store import csv_cell, write_parquet
+import yaml
 
 TUNE_KEYS = ('name', 'base', 'set', 'parameters', 'conditions', 'objective', 'constraints',
              'require_complete', 'trials', 'parallel', 'seed', 'start_from_base')
@@ -514,8 +514,8 @@ def _optimise(spec: TuneSpec, study, executor, budget: int, runs_journal,
         if len(entry['rows']) < len(entry['points']):
             continue
         trial = entry['trial']
-        rows = [entry['rows'][k] for k in sorted(entry['rows'],
-                                                   key=lambda k: entry['points'][k].run)]
+        order = sorted(entry['rows'], key=lambda k: entry['points'][k].run)
+        rows = [entry['rows'][k] for k in order]
         objective, constraints, aggregates, failure = evaluate(spec, rows)
         for name, value in aggregates.items():
             trial.set_user_attr(name, value)
@@ -563,4 +563,3 @@ def tune_main(args) -> int:
         raise ConfigError('--workers', f'must not be negative, got {args.workers}')
     spec = build_tune(args.tune_file)
     return run_tune(spec, args.out, scheduler=args.scheduler, workers=args.workers)
-

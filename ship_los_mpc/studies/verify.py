@@ -78,7 +78,8 @@ def verify_rows(study: Study, points: Sequence[Point], rows: Sequence[dict], cou
     bases = {path.stem: path for path in study.bases}
     names = [m for m in metric_names() if m not in TIMING_COLUMNS]
     lines = ['# Verification through the node graph', '',
-             '| run | domain | graph exit | largest difference | metric |', '|---|---|---|---|---|']
+             '| run | domain | graph exit | largest difference | metric |',
+             '|---|---|---|---|---|']
     largest = 0.0
     for index, position in enumerate(chosen):
         row = candidates[position]
