@@ -166,3 +166,12 @@ def test_recorder_benchmark_keeps_every_step(ros_domain):
     odom = table_rows(text, '/odom')
     assert len(odom) == 1 and int(odom[0][1]) >= 100
     assert 'highest sustained rate without loss' in text
+
+
+def test_sweep_benchmark_engines_agree():
+    from ship_los_mpc.bench.sweep import bench_sweep
+    out, lines = collect()
+    assert bench_sweep(out, lookaheads=(3.2, 4.8), modes=('los',), time_limit=5.0)
+    text = '\n'.join(lines)
+    assert len(table_rows(text, 'Dask LocalCluster')) == 2
+    assert 'rows identical: yes' in text

@@ -11,7 +11,7 @@ grid:
   mpc_controller.mode: [los, non_los, variable_los]
 metrics: [cross_track_rms_m, overshoot_max_m, rudder_total_variation_rad, rudder_saturated_s,
           arrival_time_s]
-group_by: [base, mpc_controller.mode, los_guidance.lookahead, mpc_controller.horizon]
+group_by: [base, mpc_controller.mode, los_guidance.lookahead]   # aggregates over the horizons
 figures:
   - {metric: overshoot_max_m, x: los_guidance.lookahead, by: mpc_controller.mode}
   - {metric: cross_track_rms_m, x: los_guidance.lookahead, by: mpc_controller.mode}

@@ -30,6 +30,8 @@ graph      the node graph in lockstep: wall time, real-time factor, identity wit
            offline run, where the CPU time goes (:mod:`.graph_runs`)
 latency    realtime mode: odometry message to rudder command, p50/p99
 recorder   the MCAP recorder at 100 Hz odometry and under a rising message rate
+sweep      the study engine: runs per second on Dask (1 and 2 workers) against a plain
+           loop over the same runs (:mod:`.sweep`)
 =========  ===============================================================================
 """
 
@@ -48,6 +50,7 @@ BENCHMARKS = {
     'graph': ('ship_los_mpc.bench.graph_runs', 'bench_graph'),
     'latency': ('ship_los_mpc.bench.graph_runs', 'bench_latency'),
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),
+    'sweep': ('ship_los_mpc.bench.sweep', 'bench_sweep'),
 }
 
 

@@ -96,7 +96,22 @@ def summary_markdown(study: Study, rows: Sequence[dict], figures: Sequence[Path]
                   f'{"paired across points" if study.paired_seeds else "per point"}), '
                   f'study seed {study.seed}.', '']
     header = [f'`{c}`' for c in columns] or ['all']
-    for metric in study.metrics:
+    if all(len(members) == 1 for members in groups.values()):
+        # One run per group: its values, one column per metric.
+        lines += ['## Runs', '', '| ' + ' | '.join(header + ['status'] + [
+            f'`{m}`' for m in study.metrics]) + ' |', '|' + '---|' * (len(header) + 1 +
+                                                                  len(study.metrics))]
+        for values, (row,) in groups.items():
+            cells = [_label(v) for v in values] or ['all']
+            cells.append(str(row.get('status')))
+            cells += [_number(float(v)) if isinstance(v, (int, float)) else ''
+                      for v in (row.get(m) for m in study.metrics)]
+            lines.append('| ' + ' | '.join(cells) + ' |')
+        lines.append('')
+        metrics: Sequence[str] = ()
+    else:
+        metrics = study.metrics
+    for metric in metrics:
         lines += [f'## {metric}', '',
                   '| ' + ' | '.join(header + ['runs', 'mean', 'p5', 'p50', 'p95']) + ' |',
                   '|' + '---|' * (len(header) + 5)]
@@ -166,7 +181,7 @@ def distribution_figure(rows: Sequence[dict], metrics: Sequence[str], by: Sequen
     import matplotlib.pyplot as plt
     groups = group_rows(rows, by) if by else {('all',): list(rows)}
     fig, axes = plt.subplots(len(metrics), 1, squeeze=False,
-                             figsize=(max(5.0, 0.9 * len(groups) + 2), 2.4 * len(metrics)))
+                             figsize=(max(5.0, 1.5 * len(groups) + 2), 2.4 * len(metrics)))
     labels = ['\n'.join(_label(v) for v in key) for key in groups]
     for index, metric in enumerate(metrics):
         ax = axes[index][0]
