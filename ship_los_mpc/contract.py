@@ -176,6 +176,10 @@ EXIT_WRITE_ERROR = 1
 EXIT_REJECTED = 1
 #: ``ship-los-mpc param``: the node's parameter services do not answer.
 EXIT_UNREACHABLE = 3
+#: ``ship-los-mpc sweep``: every run was done, but some failed (their rows say why).
+EXIT_RUNS_FAILED = 1
+#: ``ship-los-mpc tune``: no trial satisfied the constraints (no best.yaml).
+EXIT_NO_FEASIBLE = 1
 
 # Environment ----------------------------------------------------------------------------
 

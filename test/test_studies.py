@@ -18,9 +18,9 @@ import sys
 import time
 
 import pytest
-from ship_los_mpc.cli import main
 from ship_los_mpc.studies.runner import TIMING_COLUMNS
 from ship_los_mpc.studies.store import read_journal, read_parquet, rows_equal
+from ship_los_mpc.tools.cli import main
 import yaml
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from ship_los_mpc.core.config import ConfigError
+from ship_los_mpc.core.scenario import config_dir
 from ship_los_mpc.studies.items import Item, resolve
 import yaml
 
@@ -178,7 +179,6 @@ def resolve_base(text: str, relative_to: Path | None = None) -> Path:
         If none of these is a file.
 
     """
-    from ship_los_mpc.cli import config_dir
     path = Path(text)
     candidates = [path] if path.is_absolute() else (
         ([relative_to / path] if relative_to is not None else []) + [path,

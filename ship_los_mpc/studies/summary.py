@@ -98,9 +98,9 @@ def summary_markdown(study: Study, rows: Sequence[dict], figures: Sequence[Path]
     header = [f'`{c}`' for c in columns] or ['all']
     if all(len(members) == 1 for members in groups.values()):
         # One run per group: its values, one column per metric.
-        lines += ['## Runs', '', '| ' + ' | '.join(header + ['status'] + [
-            f'`{m}`' for m in study.metrics]) + ' |', '|' + '---|' * (len(header) + 1 +
-                                                                  len(study.metrics))]
+        names = [f'`{m}`' for m in study.metrics]
+        lines += ['## Runs', '', '| ' + ' | '.join(header + ['status'] + names) + ' |',
+                  '|' + '---|' * (len(header) + 1 + len(names))]
         for values, (row,) in groups.items():
             cells = [_label(v) for v in values] or ['all']
             cells.append(str(row.get('status')))

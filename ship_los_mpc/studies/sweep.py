@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+from ship_los_mpc.contract import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNS_FAILED
 from ship_los_mpc.studies.engine import open_executor
 from ship_los_mpc.studies.items import seed_items
 from ship_los_mpc.studies.points import expand, Point, SAMPLE_COLUMN, SEED_COLUMN
@@ -22,10 +23,6 @@ from ship_los_mpc.studies.store import ResultStore
 #: Columns of a row before the swept values, and after the metrics.
 ID_COLUMNS = ('run', 'key', BASE_COLUMN)
 STATUS_COLUMNS = ('status', 'error', 'wall_time_s')
-#: Exit codes of the command.
-EXIT_OK = 0
-EXIT_FAILED_RUNS = 1
-EXIT_INTERRUPTED = 130
 #: Runs in flight per worker thread: enough to keep workers busy, few enough that a huge
 #: study does not flood the scheduler.
 RUNS_IN_FLIGHT_PER_THREAD = 4
@@ -152,12 +149,12 @@ def run_sweep(study: Study, out: str | Path, scheduler: str | None = None,
     if verify:
         from ship_los_mpc.studies.verify import verify_rows
         verify_rows(study, points, rows, verify, out, log=log)
-    return EXIT_FAILED_RUNS if failed else EXIT_OK
+    return EXIT_RUNS_FAILED if failed else EXIT_OK
 
 
 def sweep_main(args) -> int:
     """Run ``ship-los-mpc sweep`` from its parsed arguments."""
-    from ship_los_mpc.cli import parse_overrides
+    from ship_los_mpc.tools.cli import parse_overrides
     from ship_los_mpc.core.config import ConfigError
     from ship_los_mpc.studies.spec import build_study, read_study_file
     document, study_path = None, None

@@ -44,6 +44,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ship_los_mpc.contract import EXIT_INTERRUPTED, EXIT_NO_FEASIBLE, EXIT_OK
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.scenario import apply_overrides, read_parameter_file
 from ship_los_mpc.studies.engine import open_executor
@@ -64,9 +65,6 @@ JOURNAL = 'optuna.journal'
 FAILURE_ATTR = 'failure'
 #: Constraint: runs of the trial that did not complete the route (<= 0: all complete).
 INCOMPLETE = 'incomplete runs'
-EXIT_OK = 0
-EXIT_NO_FEASIBLE = 1
-EXIT_INTERRUPTED = 130
 
 
 @dataclass

@@ -54,7 +54,7 @@ def domain_for(index: int) -> int:
 
 def graph_command(params: Path, out: Path) -> list[str]:
     """Return the command that runs the node graph of ``params`` into ``out``."""
-    from ship_los_mpc.graph import run_graph
+    from ship_los_mpc.runner.graph import run_graph
     return [sys.executable, '-m', run_graph.__module__, str(params), '--out', str(out)]
 
 
