@@ -14,7 +14,11 @@
 
 """Angle helpers shared by the core."""
 
+import math
+
 import numpy as np
+
+_TWO_PI = 2.0 * math.pi
 
 
 def wrap_to_pi(angle):
@@ -32,6 +36,11 @@ def wrap_to_pi(angle):
         The same angle(s) in [-pi, pi), rad.
 
     """
+    if type(angle) is float:
+        # A plain float without numpy: Python's % rounds as np.mod does (fmod, then the
+        # divisor's sign), so both paths give the same float.
+        wrapped = (angle + math.pi) % _TWO_PI - math.pi
+        return wrapped - _TWO_PI if wrapped >= math.pi else wrapped
     wrapped = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
     # np.mod can round up to 2 pi itself, which would give +pi: fold it back.
     wrapped = np.where(wrapped >= np.pi, wrapped - 2.0 * np.pi, wrapped)

@@ -94,6 +94,11 @@ class PaperAbkowitzModel(VesselModel):
                              'high_speed')
         self._c_low = self._polynomial(self._u_low)[0] / self._u_low ** 2
         self._c_high = self._polynomial(self._u_high)[0] / self._u_high ** 2
+        # The coefficients of the force sums as one tuple: the simulator's inner loop reads
+        # them without dictionary look-ups (same products, same order: same floats).
+        self._force_terms = tuple(c[k] for k in (
+            'Y_v', 'Y_r', 'Y_vv', 'Y_vr', 'Y_rv', 'Y_rr', 'N_v', 'N_r', 'N_vv', 'N_vr', 'N_rv',
+            'N_rr', 'X_u', 'X_uu', 'X_uuu'))
         self._check_resistance(where)
 
     def _polynomial(self, a: float) -> tuple[float, float]:
@@ -144,19 +149,6 @@ class PaperAbkowitzModel(VesselModel):
                 raise ValueError(f'{where}: guarded surge resistance is not resistive at '
                                  f'{a:.3f} m/s; adjust surge_guard')
 
-    def _forces(self, u: float, v: float, r: float, delta: float):
-        """Return the right-hand sides (surge force, sway force, yaw moment)."""
-        c = self.coefficients
-        m = self.mass
-        av, ar = abs(v), abs(r)
-        fx = m * v * r + self.surge_resistance(u)[0] + self.thrust
-        fy = (-m * u * r + c['Y_v'] * v + c['Y_r'] * r + c['Y_vv'] * av * v
-              + c['Y_vr'] * av * r + c['Y_rv'] * ar * v + c['Y_rr'] * ar * r
-              + self.Y_delta * delta)
-        fn = (c['N_v'] * v + c['N_r'] * r + c['N_vv'] * av * v + c['N_vr'] * av * r
-              + c['N_rv'] * ar * v + c['N_rr'] * ar * r + self.N_delta * delta)
-        return fx, fy, fn
-
     def force_acceleration(self, force):
         """Return (u_dot, v_dot, r_dot) of an external (X, Y, N), see VesselModel."""
         fx, fy, fn = force
@@ -165,29 +157,73 @@ class PaperAbkowitzModel(VesselModel):
 
     def accelerations(self, u, v, r, delta):
         """Return (u_dot, v_dot, r_dot), m/s^2, m/s^2, rad/s^2 (see VesselModel)."""
-        fx, fy, fn = self._forces(u, v, r, delta)
+        # The simulator's inner loop, written out: no dictionary look-up, no nested call.
+        (y_v, y_r, y_vv, y_vr, y_rv, y_rr, n_v, n_r, n_vv, n_vr, n_rv, n_rr, x_u, x_uu,
+         x_uuu) = self._force_terms
+        m = self.mass
+        av, ar = abs(v), abs(r)
+        a = abs(u)
+        if self._u_low <= a <= self._u_high:
+            resistance = x_u * a + x_uu * a * a + x_uuu * a ** 3
+            if u < 0.0:
+                resistance = -resistance
+        else:
+            resistance = self.surge_resistance(u)[0]
+        fx = m * v * r + resistance + self.thrust
+        fy = (-m * u * r + y_v * v + y_r * r + y_vv * av * v + y_vr * av * r + y_rv * ar * v
+              + y_rr * ar * r + self.Y_delta * delta)
+        fn = (n_v * v + n_r * r + n_vv * av * v + n_vr * av * r + n_rv * ar * v
+              + n_rr * ar * r + self.N_delta * delta)
         return (fx / self._m11, self._i22 * fy + self._i23 * fn,
                 self._i32 * fy + self._i33 * fn)
 
-    def jacobian(self, nu, delta):
-        """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""
-        u, v, r = (float(x) for x in nu)
-        c = self.coefficients
+    def _force_jacobian(self, u: float, v: float, r: float) -> tuple:
+        """Return the rows of d(forces) / d nu as three 3-tuples."""
+        (y_v, y_r, y_vv, y_vr, y_rv, y_rr, n_v, n_r, n_vv, n_vr, n_rv,
+         n_rr) = self._force_terms[:12]
         m = self.mass
         av, ar = abs(v), abs(r)
         sv = math.copysign(1.0, v) if v != 0.0 else 0.0
         sr = math.copysign(1.0, r) if r != 0.0 else 0.0
         # d(|v| v)/dv = 2|v|, d(|v| r)/dv = sign(v) r, d(|r| v)/dr = sign(r) v.
-        dfy_dv = (c['Y_v'] + 2.0 * c['Y_vv'] * av + c['Y_vr'] * sv * r + c['Y_rv'] * ar)
-        dfy_dr = (-m * u + c['Y_r'] + c['Y_vr'] * av + c['Y_rv'] * sr * v
-                  + 2.0 * c['Y_rr'] * ar)
-        dfn_dv = (c['N_v'] + 2.0 * c['N_vv'] * av + c['N_vr'] * sv * r + c['N_rv'] * ar)
-        dfn_dr = c['N_r'] + c['N_vr'] * av + c['N_rv'] * sr * v + 2.0 * c['N_rr'] * ar
-        forces = np.array([
-            [self.surge_resistance(u)[1], m * r, m * v],
-            [-m * r, dfy_dv, dfy_dr],
-            [0.0, dfn_dv, dfn_dr],
-        ])
+        dfy_dv = y_v + 2.0 * y_vv * av + y_vr * sv * r + y_rv * ar
+        dfy_dr = -m * u + y_r + y_vr * av + y_rv * sr * v + 2.0 * y_rr * ar
+        dfn_dv = n_v + 2.0 * n_vv * av + n_vr * sv * r + n_rv * ar
+        dfn_dr = n_r + n_vr * av + n_rv * sr * v + 2.0 * n_rr * ar
+        return ((self.surge_resistance(u)[1], m * r, m * v), (-m * r, dfy_dv, dfy_dr),
+                (0.0, dfn_dv, dfn_dr))
+
+    def stiffness_bound(self, u, v, r, delta):
+        """Return the row-sum norm of d nu_dot / d nu, 1/s (see VesselModel)."""
+        (y_v, y_r, y_vv, y_vr, y_rv, y_rr, n_v, n_r, n_vv, n_vr, n_rv, n_rr, x_u, x_uu,
+         x_uuu) = self._force_terms
+        m = self.mass
+        av, ar = abs(v), abs(r)
+        sv = math.copysign(1.0, v) if v != 0.0 else 0.0
+        sr = math.copysign(1.0, r) if r != 0.0 else 0.0
+        a = abs(u)
+        if self._u_low <= a <= self._u_high:
+            f00 = x_u + 2.0 * x_uu * a + 3.0 * x_uuu * a * a
+        else:
+            f00 = self.surge_resistance(u)[1]
+        # _force_jacobian written out (the simulator asks at every sub-step).
+        f01, f02, f10, f20 = m * r, m * v, -m * r, 0.0
+        f11 = y_v + 2.0 * y_vv * av + y_vr * sv * r + y_rv * ar
+        f12 = -m * u + y_r + y_vr * av + y_rv * sr * v + 2.0 * y_rr * ar
+        f21 = n_v + 2.0 * n_vv * av + n_vr * sv * r + n_rv * ar
+        f22 = n_r + n_vr * av + n_rv * sr * v + 2.0 * n_rr * ar
+        inv = 1.0 / self._m11
+        i22, i23, i32, i33 = self._i22, self._i23, self._i32, self._i33
+        return max(abs(inv * f00) + abs(inv * f01) + abs(inv * f02),
+                   abs(i22 * f10 + i23 * f20) + abs(i22 * f11 + i23 * f21)
+                   + abs(i22 * f12 + i23 * f22),
+                   abs(i32 * f10 + i33 * f20) + abs(i32 * f11 + i33 * f21)
+                   + abs(i32 * f12 + i33 * f22))
+
+    def jacobian(self, nu, delta):
+        """Return (d nu_dot / d nu (3, 3), d nu_dot / d delta (3,)) (see VesselModel)."""
+        u, v, r = (float(x) for x in nu)
+        forces = np.array(self._force_jacobian(u, v, r))
         inverse = np.array([[1.0 / self._m11, 0.0, 0.0],
                             [0.0, self._i22, self._i23],
                             [0.0, self._i32, self._i33]])

@@ -92,6 +92,16 @@ class RudderActuator:
         angle = min(max(self._angle + change, -self.max_angle), self.max_angle)
         return angle, change / dt
 
+    def accept(self, preview: tuple[float, float]) -> float:
+        """
+        Take the (angle, rate) that :meth:`preview` returned as the new state.
+
+        ``accept(preview(command, dt))`` is ``update(command, dt)`` without computing the
+        preview twice; return the new angle, rad.
+        """
+        self._angle, self._rate = preview
+        return self._angle
+
     def update(self, command: float, dt: float) -> float:
         """
         Move towards the command for dt seconds and return the new angle.

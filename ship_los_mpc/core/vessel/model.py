@@ -169,6 +169,27 @@ class VesselModel(ABC):
 
         """
 
+    def stiffness_bound(self, u: float, v: float, r: float, delta: float) -> float:
+        """
+        Return the row-sum norm of d nu_dot / d nu: a bound on its spectral radius, 1/s.
+
+        The simulator shortens an RK4 sub-step only where this bound says it might be
+        unstable. This default reads :meth:`jacobian`; a model may give a scalar fast path
+        with the same value.
+
+        Parameters
+        ----------
+        u, v : float
+            Surge and sway speed relative to the water, m/s (body frame).
+        r : float
+            Yaw rate, rad/s.
+        delta : float
+            Rudder angle, rad.
+
+        """
+        j_nu, _ = self.jacobian(np.array([u, v, r], dtype=float), delta)
+        return float(np.max(np.sum(np.abs(j_nu), axis=1)))
+
     def __repr__(self) -> str:
         return (f'{type(self).__name__}(name={self.name!r}, length={self.length}, '
                 f'nominal_speed={self.nominal_speed})')

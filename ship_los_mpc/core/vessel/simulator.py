@@ -219,45 +219,78 @@ class VesselSimulator:
         return (np.array([cos_psi * s.u - sin_psi * s.v, sin_psi * s.u + cos_psi * s.v])
                 + self.current_velocity())
 
-    def _derivative(self, x, t: float, delta: float, extra=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """Return d/dt of (north, east, psi, u_r, v_r, r) at time t, s (plus ``extra``)."""
-        _, _, psi, u, v, r = x
-        cn, ce = self._current(t)
-        cos_psi, sin_psi = math.cos(psi), math.sin(psi)
-        du, dv, dr = self.model.accelerations(u, v, r, delta)
-        return np.array([cos_psi * u - sin_psi * v + cn, sin_psi * u + cos_psi * v + ce, r,
-                         du + extra[0], dv + extra[1], dr + extra[2]])
-
-    def _drift_acceleration(self, x: np.ndarray, t: float) -> tuple:
+    def _drift_acceleration(self, x: tuple, t: float) -> tuple:
         """Return the body accelerations of the wave drift force at state x, time t."""
         if self._waves is None or not self._waves.drift:
             return (0.0, 0.0, 0.0)
         return self.model.force_acceleration(
             self._waves.drift_force(t, float(x[0]), float(x[1]), float(x[2])))
 
-    def _stable_step(self, x: np.ndarray, delta: float) -> float:
+    def _stable_step(self, x: tuple, delta: float) -> float:
         """Return the largest RK4 step (s) the local linearisation allows at state x."""
-        j_nu, _ = self.model.jacobian(x[3:], delta)
         # Kinematics add only a bounded rotation; the stiffness is in the hydrodynamics.
         # The row-sum norm bounds the spectral radius; the eigenvalues are only needed
         # when that bound would shorten the configured sub-step.
-        bound = float(np.max(np.sum(np.abs(j_nu), axis=1)))
+        bound = self.model.stiffness_bound(x[3], x[4], x[5], delta)
         if not math.isfinite(bound):
             return 0.0
         nominal = self.control_period / self._config.integration_substeps
         if bound * nominal <= _RK4_STABLE_STEP:
             return _RK4_STABLE_STEP / bound if bound > 0.0 else math.inf
+        j_nu, _ = self.model.jacobian(np.array(x[3:]), delta)
         rho = float(np.max(np.abs(np.linalg.eigvals(j_nu))))
         return _RK4_STABLE_STEP / rho if rho > 0.0 else math.inf
 
-    def _rk4(self, x: np.ndarray, t: float, h: float, delta: float,
-             extra=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """Return the state after one classical RK4 step of h seconds (rudder held)."""
-        k1 = self._derivative(x, t, delta, extra)
-        k2 = self._derivative(x + 0.5 * h * k1, t + 0.5 * h, delta, extra)
-        k3 = self._derivative(x + 0.5 * h * k2, t + 0.5 * h, delta, extra)
-        k4 = self._derivative(x + h * k3, t + h, delta, extra)
-        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    def _rk4(self, x: tuple, t: float, h: float, delta: float,
+             extra: tuple = (0.0, 0.0, 0.0)) -> tuple:
+        """
+        Return the state after one classical RK4 step of h seconds (rudder held).
+
+        The derivative of (north, east, psi, u_r, v_r, r) is ``(R(psi) nu_r + v_c(t), r,
+        nu_dot(nu_r, delta) + extra)``, ``extra`` a body acceleration held over the step
+        (the wave drift force's).
+        """
+        # Six floats, not arrays (numpy's per-call overhead dominated the integration), and
+        # the derivative written out: every element sees the same operations in the same
+        # order as the array form, so the result is the same to the last bit.
+        half = 0.5 * h
+        model_accelerations = self.model.accelerations
+        x_extra, y_extra, n_extra = extra
+
+        def accelerations(u, v, r, delta):
+            du, dv, dr = model_accelerations(u, v, r, delta)
+            return du + x_extra, dv + y_extra, dr + n_extra
+
+        cos, sin = math.cos, math.sin
+        if self._config.current_variation > 0.0:
+            c1, c2, c4 = self._current(t), self._current(t + half), self._current(t + h)
+        else:
+            c1 = c2 = c4 = self._current(t)
+        n0, e0, p0, u0, v0, r0 = x
+        cp, sp = cos(p0), sin(p0)
+        a1 = accelerations(u0, v0, r0, delta)
+        k1 = (cp * u0 - sp * v0 + c1[0], sp * u0 + cp * v0 + c1[1], r0)
+        p1, u1, v1, r1 = p0 + half * k1[2], u0 + half * a1[0], v0 + half * a1[1], \
+            r0 + half * a1[2]
+        cp, sp = cos(p1), sin(p1)
+        a2 = accelerations(u1, v1, r1, delta)
+        k2 = (cp * u1 - sp * v1 + c2[0], sp * u1 + cp * v1 + c2[1], r1)
+        p2, u2, v2, r2 = p0 + half * k2[2], u0 + half * a2[0], v0 + half * a2[1], \
+            r0 + half * a2[2]
+        cp, sp = cos(p2), sin(p2)
+        a3 = accelerations(u2, v2, r2, delta)
+        k3 = (cp * u2 - sp * v2 + c2[0], sp * u2 + cp * v2 + c2[1], r2)
+        p3, u3, v3, r3 = p0 + h * k3[2], u0 + h * a3[0], v0 + h * a3[1], r0 + h * a3[2]
+        cp, sp = cos(p3), sin(p3)
+        a4 = accelerations(u3, v3, r3, delta)
+        k4 = (cp * u3 - sp * v3 + c4[0], sp * u3 + cp * v3 + c4[1], r3)
+        sixth = h / 6.0
+        return (n0 + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                e0 + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+                p0 + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+                u0 + sixth * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0]),
+                v0 + sixth * (a1[1] + 2.0 * a2[1] + 2.0 * a3[1] + a4[1]),
+                r0 + sixth * (a1[2] + 2.0 * a2[2] + 2.0 * a3[2] + a4[2]))
 
     def step(self, delta_command: float) -> VesselState:
         """
@@ -285,7 +318,7 @@ class VesselSimulator:
         nominal = period / self._config.integration_substeps
         smallest = period / _MAX_SUBSTEPS
         t0 = self._time
-        x = self._x
+        x = tuple(float(value) for value in self._x)
         elapsed = 0.0
         angle, _ = self._actuator.preview(delta_command, nominal)
         stable = self._stable_step(x, angle)
@@ -295,12 +328,13 @@ class VesselSimulator:
                 h = min(remaining, nominal, max(stable, smallest))
                 drift = self._drift_acceleration(x, t0 + elapsed)
                 while True:
-                    angle, _ = self._actuator.preview(delta_command, h)
+                    preview = self._actuator.preview(delta_command, h)
+                    angle = preview[0]
                     try:
                         candidate = self._rk4(x, t0 + elapsed, h, angle, drift)
                     except (OverflowError, ValueError):
                         candidate = None
-                    if candidate is not None and np.all(np.isfinite(candidate)):
+                    if candidate is not None and all(map(math.isfinite, candidate)):
                         # Reject a step across which the stiffness grew past the bound.
                         stable = self._stable_step(candidate, angle)
                         if h <= max(stable, smallest):
@@ -311,11 +345,12 @@ class VesselSimulator:
                         raise FloatingPointError('vessel simulation diverged at '
                                                  f'{self._state!r}')
                     h = max(0.25 * h, smallest)
-                self._actuator.update(delta_command, h)
+                self._actuator.accept(preview)
                 x = candidate
                 elapsed += h
                 if h >= remaining * (1.0 - 1e-9):
                     break
+        x = np.array(x)
         x[2] = wrap_to_pi(x[2])
         self._x = x
         self._time = t0 + period
