@@ -68,8 +68,8 @@ def test_stiffness_bound_is_the_row_sum_norm_of_the_jacobian(name):
 
 def test_scalar_wrap_equals_the_array_wrap():
     rng = np.random.default_rng(6)
-    angles = np.concatenate((rng.uniform(-50.0, 50.0, 2000), [math.pi, -math.pi, 0.0, -0.0,
-                                                               3 * math.pi, 1e-300, 7.0]))
+    special = [math.pi, -math.pi, 0.0, -0.0, 3 * math.pi, 1e-300, 7.0]
+    angles = np.concatenate((rng.uniform(-50.0, 50.0, 2000), special))
     wrapped = wrap_to_pi(angles)
     for angle, expected in zip(angles, wrapped):
         assert wrap_to_pi(float(angle)) == expected
