@@ -7,6 +7,11 @@ in this process, a Dask LocalCluster of one worker and one of two workers (singl
 worker processes). The clusters are started and warmed up (the package imported on each
 worker) before the clock starts; their start-up is reported apart. The rows of the three
 must be identical (wall-clock columns aside).
+
+Besides wall time the table gives the runs' own time (the sum of each run's wall time, as the
+worker measured it) and their CPU time: on a machine shared with other work the wall time of
+a run grows with the load, while the engine's overhead is the wall time *not* spent in runs
+(submission, scheduling, transfer of arguments and results), given per run.
 """
 
 from __future__ import annotations
@@ -97,16 +102,21 @@ def bench_sweep(out: Callable[[str], None] = print,
     startup1, wall1, results1 = run_dask(points, 1)
     startup2, wall2, results2 = run_dask(points, 2)
     agree = _same(loop_results, results1) and _same(loop_results, results2)
-    per_run = sum(r['wall_time_s'] for r in loop_results) / n
-    out(f'\n### Sweep engine ({n} runs of paper_fixed_los.yaml: lookahead x mode; '
-        f'{per_run:.3f} s per run in the loop)\n')
-    out(table(('engine', 'start-up (s)', 'wall (s)', 'runs per s', 'against the loop'), [
-        ('plain Python loop (this process)', 0.0, loop_wall, n / loop_wall, 1.0),
-        ('Dask LocalCluster, 1 worker', startup1, wall1, n / wall1, loop_wall / wall1),
-        ('Dask LocalCluster, 2 workers', startup2, wall2, n / wall2, loop_wall / wall2),
-    ]))
-    out(f'\n2 workers against 1: {wall1 / wall2:.2f}x; Dask overhead on 1 worker against the '
-        f'loop: {100.0 * (wall1 - loop_wall) / loop_wall:+.1f} % of the loop '
-        f'({(wall1 - loop_wall) / n * 1e3:+.1f} ms per run); rows identical: '
-        f'{"yes" if agree else "NO"}')
+    rows = []
+    for name, workers, startup, wall, results in (
+            ('plain Python loop (this process)', 1, 0.0, loop_wall, loop_results),
+            ('Dask LocalCluster, 1 worker', 1, startup1, wall1, results1),
+            ('Dask LocalCluster, 2 workers', 2, startup2, wall2, results2)):
+        in_runs = sum(r['wall_time_s'] for r in results)
+        cpu = sum(r['cpu_time_s'] for r in results)
+        outside = max(wall - in_runs / workers, 0.0)
+        rows.append((name, startup, wall, n / wall, in_runs / n, cpu / n,
+                     1e3 * outside / n, 100.0 * outside / wall))
+    out(f'\n### Sweep engine ({n} runs of paper_fixed_los.yaml: lookahead x mode)\n')
+    out(table(('engine', 'start-up (s)', 'wall (s)', 'runs per s', 'run wall (s)',
+               'run CPU (s)', 'outside runs per run (ms)', 'outside runs (% of wall)'),
+              rows))
+    out(f'\n2 workers against 1: {wall1 / wall2:.2f}x the runs per second; 1 worker against '
+        f'the loop: {100.0 * (wall1 - loop_wall) / loop_wall:+.1f} % wall time; rows '
+        f'identical: {"yes" if agree else "NO"}')
     return agree

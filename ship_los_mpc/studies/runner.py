@@ -24,7 +24,7 @@ STATUSES = (COMPLETE, TIME_LIMIT, FAILED)
 
 #: Columns measured on the wall clock: they differ between two runs of the same study and
 #: stay out of every identity check.
-TIMING_COLUMNS = ('wall_time_s', 'solve_time_p50_ms', 'solve_time_p99_ms')
+TIMING_COLUMNS = ('wall_time_s', 'cpu_time_s', 'solve_time_p50_ms', 'solve_time_p99_ms')
 
 
 @functools.lru_cache(maxsize=1)
@@ -50,14 +50,18 @@ def execute(key: str, scenario: Scenario) -> dict:
     -------
     dict
         ``key``, ``status`` (complete / time limit / failed), ``error`` (text, empty
-        unless failed), ``metrics`` (dict, empty if failed), ``wall_time_s``.
+        unless failed), ``metrics`` (dict, empty if failed), ``wall_time_s`` and
+        ``cpu_time_s`` (of this thread: what the run cost, whatever else the machine ran).
 
     """
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     try:
         result = run_offline(scenario)
     except Exception as error:  # a run that raises is a row, not the end of the study
-        return {'key': key, 'status': FAILED, 'error': f'{type(error).__name__}: {error}',
-                'metrics': {}, 'wall_time_s': time.perf_counter() - started}
-    return {'key': key, 'status': COMPLETE if result.finished else TIME_LIMIT, 'error': '',
-            'metrics': result.metrics, 'wall_time_s': time.perf_counter() - started}
+        status, message, metrics = FAILED, f'{type(error).__name__}: {error}', {}
+    else:
+        status = COMPLETE if result.finished else TIME_LIMIT
+        message, metrics = '', result.metrics
+    return {'key': key, 'status': status, 'error': message, 'metrics': metrics,
+            'wall_time_s': time.perf_counter() - started,
+            'cpu_time_s': time.thread_time() - cpu_started}

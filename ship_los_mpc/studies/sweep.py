@@ -22,7 +22,7 @@ from ship_los_mpc.studies.store import ResultStore
 
 #: Columns of a row before the swept values, and after the metrics.
 ID_COLUMNS = ('run', 'key', BASE_COLUMN)
-STATUS_COLUMNS = ('status', 'error', 'wall_time_s')
+STATUS_COLUMNS = ('status', 'error', 'wall_time_s', 'cpu_time_s')
 #: Runs in flight per worker thread: enough to keep workers busy, few enough that a huge
 #: study does not flood the scheduler.
 RUNS_IN_FLIGHT_PER_THREAD = 4
@@ -47,11 +47,11 @@ def make_row(point: Point, result: dict | None, error: BaseException | None) -> 
         row[column] = list(value) if isinstance(value, tuple) else value
     if result is None:
         row.update({'status': FAILED, 'error': f'{type(error).__name__}: {error}',
-                    'wall_time_s': None})
+                    'wall_time_s': None, 'cpu_time_s': None})
         return row
     row.update(result['metrics'])
     row.update({'status': result['status'], 'error': result['error'],
-                'wall_time_s': result['wall_time_s']})
+                'wall_time_s': result['wall_time_s'], 'cpu_time_s': result['cpu_time_s']})
     return row
 
 

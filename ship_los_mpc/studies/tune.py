@@ -503,7 +503,7 @@ def _optimise(spec: TuneSpec, study, executor, budget: int, runs_journal,
         key = task.split('-', 2)[2]
         if result is None:
             result = {'key': key, 'status': FAILED, 'error': f'{type(error).__name__}: '
-                      f'{error}', 'metrics': {}, 'wall_time_s': None}
+                      f'{error}', 'metrics': {}, 'wall_time_s': None, 'cpu_time_s': None}
         point = entry['points'][key]
         runs_journal.write(json.dumps({'trial': number, 'condition': point.run,
                                        **point.columns, **result}) + '\n')
