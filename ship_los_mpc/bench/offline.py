@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Benchmark 2: the offline run of the paper's scenarios, wall time per simulated second.
+Benchmark 2: the offline run of the paper's scenarios, wall and CPU time per simulated second.
 
 ``bench offline`` runs :func:`~ship_los_mpc.core.scenario.run_offline` (simulator, guidance,
 controller in one loop, no ROS) on each parameter file of the paper, ``repeats`` times; the
@@ -67,9 +67,11 @@ def bench_offline(out: Callable[[str], None] = print,
     rows, agree = [], True
     for name in files:
         scenario = with_time_limit(load_scenario(config_file(name)), time_limit)
-        walls, logs = [], []
+        walls, cpus, logs = [], [], []
         for _ in range(repeats):
+            cpu = time.process_time()
             wall, log = timed_offline(scenario)
+            cpus.append(time.process_time() - cpu)
             walls.append(wall)
             logs.append(log)
         same = all(np.array_equal(log['delta_cmd'], logs[0]['delta_cmd'], equal_nan=True)
@@ -78,10 +80,11 @@ def bench_offline(out: Callable[[str], None] = print,
         simulated = float(logs[0]['t'][-1])
         wall = Stats.of(walls).p50
         steps = len(logs[0]['t'])
-        rows.append((name, steps, simulated, wall, ms(wall) / max(simulated, 1e-9),
-                     simulated / wall, ms(wall) / steps, 'yes' if same else 'NO'))
+        rows.append((name, steps, simulated, wall, Stats.of(cpus).p50,
+                     ms(wall) / max(simulated, 1e-9), simulated / wall, ms(wall) / steps,
+                     'yes' if same else 'NO'))
     out(f'\n### Offline run (run_offline, median of {repeats})\n')
-    out(table(('parameter file', 'steps', 'simulated (s)', 'wall (s)',
+    out(table(('parameter file', 'steps', 'simulated (s)', 'wall (s)', 'CPU (s)',
                'wall per simulated s (ms)', 'real-time factor', 'wall per step (ms)',
                'repeats identical'), rows))
     return agree
