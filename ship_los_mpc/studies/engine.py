@@ -150,3 +150,27 @@ def open_executor(scheduler: str | None = None, workers: int | None = None,
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def run_with_progress(body: Callable[[Executor, Any], None], scheduler: str | None,
+                      workers: int | None, total: int, done: int, label: str,
+                      dashboard: bool = True, log: Callable[[str], None] = print,
+                      terminal: bool | None = None) -> bool:
+    """
+    Run ``body(executor, progress)`` on the chosen engine; return True if interrupted.
+
+    Ctrl-C (KeyboardInterrupt) ends the body; the engine and the progress display are
+    closed either way, so the caller's own clean-up (tables, journals) runs after.
+    """
+    from ship_los_mpc.studies.progress import Progress
+    progress = None
+    try:
+        with open_executor(scheduler, workers, dashboard=dashboard, log=log) as executor:
+            progress = Progress(total, done, label=label, terminal=terminal)
+            body(executor, progress)
+    except KeyboardInterrupt:
+        return True
+    finally:
+        if progress is not None:
+            progress.close()
+    return False

@@ -189,22 +189,34 @@ def resolve_base(text: str, relative_to: Path | None = None) -> Path:
     raise ConfigError(f'base {text}', 'parameter file not found')
 
 
-def read_study_file(path: str | Path) -> dict:
-    """Return the mapping of a study file, refusing unknown keys."""
+def read_mapping_file(path: str | Path, kind: str, keys: Sequence[str]) -> dict:
+    """
+    Return the YAML mapping of a ``kind`` file (study, tune), refusing unknown keys.
+
+    Raises
+    ------
+    ConfigError
+        For a missing file, invalid YAML, a document that is no mapping or an unknown key.
+
+    """
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(str(path), 'study file not found')
+        raise ConfigError(str(path), f'{kind} file not found')
     try:
         document = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(str(path), f'invalid YAML: {exc}') from None
     if not isinstance(document, dict):
-        raise ConfigError(str(path), 'a study file is a mapping (name, base, grid, ...)')
+        raise ConfigError(str(path), f'a {kind} file is a mapping of {", ".join(keys)}')
     for key in document:
-        if key not in STUDY_KEYS:
-            raise ConfigError(f'{path}:{key}', f'unknown study key (one of '
-                              f'{", ".join(STUDY_KEYS)})')
+        if key not in keys:
+            raise ConfigError(f'{path}:{key}', f'unknown {kind} key (one of {", ".join(keys)})')
     return document
+
+
+def read_study_file(path: str | Path) -> dict:
+    """Return the mapping of a study file, refusing unknown keys."""
+    return read_mapping_file(path, 'study', STUDY_KEYS)
 
 
 def _mapping(where: str, value: Any) -> Mapping:

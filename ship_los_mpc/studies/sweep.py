@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ship_los_mpc.contract import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNS_FAILED
-from ship_los_mpc.studies.engine import open_executor
+from ship_los_mpc.studies.engine import run_with_progress
 from ship_los_mpc.studies.items import seed_items
 from ship_los_mpc.studies.points import expand, Point, SAMPLE_COLUMN, SEED_COLUMN
 from ship_los_mpc.studies.progress import Progress
@@ -122,18 +122,13 @@ def run_sweep(study: Study, out: str | Path, scheduler: str | None = None,
         log(f'note: {store.foreign} row(s) of the journal belong to no run of this study; '
             'they stay in journal.jsonl and out of the tables')
     interrupted = False
-    progress = None
     try:
         if todo:
-            with open_executor(scheduler, workers, dashboard=dashboard, log=log) as executor:
-                progress = Progress(len(points), len(points) - len(todo), label=study.name,
-                                    terminal=progress_terminal)
-                run_points(todo, store, executor, progress)
-    except KeyboardInterrupt:
-        interrupted = True
+            interrupted = run_with_progress(
+                lambda executor, progress: run_points(todo, store, executor, progress),
+                scheduler, workers, len(points), len(points) - len(todo), study.name,
+                dashboard=dashboard, log=log, terminal=progress_terminal)
     finally:
-        if progress is not None:
-            progress.close()
         store.close()
     rows = store.ordered()
     if interrupted:

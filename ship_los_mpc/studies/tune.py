@@ -47,12 +47,12 @@ import numpy as np
 from ship_los_mpc.contract import EXIT_INTERRUPTED, EXIT_NO_FEASIBLE, EXIT_OK
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.scenario import apply_overrides, read_parameter_file
-from ship_los_mpc.studies.engine import open_executor
+from ship_los_mpc.studies.engine import run_with_progress
 from ship_los_mpc.studies.items import as_overrides, Item, resolve
 from ship_los_mpc.studies.points import expand, Point
 from ship_los_mpc.studies.progress import Progress
 from ship_los_mpc.studies.runner import COMPLETE, execute, FAILED, metric_names
-from ship_los_mpc.studies.spec import build_study, resolve_base, Study
+from ship_los_mpc.studies.spec import build_study, read_mapping_file, resolve_base, Study
 from ship_los_mpc.studies.store import csv_cell, write_parquet
 import yaml
 
@@ -162,17 +162,7 @@ def build_tune(path: str | Path) -> TuneSpec:
 
     """
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(str(path), 'tune file not found')
-    try:
-        document = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f'invalid YAML: {exc}') from None
-    if not isinstance(document, dict):
-        raise ConfigError(str(path), 'a tune file is a mapping (base, parameters, ...)')
-    for key in document:
-        if key not in TUNE_KEYS:
-            raise ConfigError(f'{path}:{key}', f'unknown tune key (one of {", ".join(TUNE_KEYS)})')
+    document = read_mapping_file(path, 'tune', TUNE_KEYS)
     if not isinstance(document.get('base'), str):
         raise ConfigError(f'{path}:base', 'expected one parameter file')
     base = resolve_base(document['base'], path.parent)
@@ -413,18 +403,14 @@ def run_tune(spec: TuneSpec, out: str | Path, scheduler: str | None = None,
         f'{done} already in {out}')
     runs_journal = open(out / 'runs.jsonl', 'a')
     interrupted = False
-    progress = None
     try:
         if done < spec.trials:
-            with open_executor(scheduler, workers, log=log) as executor:
-                progress = Progress(spec.trials, done, label=spec.name,
-                                    terminal=progress_terminal)
-                _optimise(spec, study, executor, spec.trials - done, runs_journal, progress)
-    except KeyboardInterrupt:
-        interrupted = True
+            interrupted = run_with_progress(
+                lambda executor, progress: _optimise(spec, study, executor, spec.trials - done,
+                                                     runs_journal, progress),
+                scheduler, workers, spec.trials, done, spec.name, log=log,
+                terminal=progress_terminal)
     finally:
-        if progress is not None:
-            progress.close()
         runs_journal.close()
         write_trials(spec, study, out)
     if interrupted:
