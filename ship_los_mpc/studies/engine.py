@@ -155,7 +155,7 @@ def open_executor(scheduler: str | None = None, workers: int | None = None,
 def run_with_progress(body: Callable[[Executor, Any], None], scheduler: str | None,
                       workers: int | None, total: int, done: int, label: str,
                       dashboard: bool = True, log: Callable[[str], None] = print,
-                      terminal: bool | None = None) -> bool:
+                      terminal: bool | None = None, unit: str = 'runs') -> bool:
     """
     Run ``body(executor, progress)`` on the chosen engine; return True if interrupted.
 
@@ -166,7 +166,7 @@ def run_with_progress(body: Callable[[Executor, Any], None], scheduler: str | No
     progress = None
     try:
         with open_executor(scheduler, workers, dashboard=dashboard, log=log) as executor:
-            progress = Progress(total, done, label=label, terminal=terminal)
+            progress = Progress(total, done, label=label, unit=unit, terminal=terminal)
             body(executor, progress)
     except KeyboardInterrupt:
         return True

@@ -33,6 +33,8 @@ class Progress:
         Runs already done (resumed).
     label : str
         Shown before the counts.
+    unit : str
+        What is counted (``runs``, ``trials``).
     stream : file, optional
         Where progress goes (default standard error).
     interval : float
@@ -43,13 +45,14 @@ class Progress:
 
     """
 
-    def __init__(self, total: int, done: int = 0, label: str = 'runs',
+    def __init__(self, total: int, done: int = 0, label: str = 'runs', unit: str = 'runs',
                  stream: TextIO | None = None, interval: float = PLAIN_INTERVAL,
                  terminal: bool | None = None, clock: Callable[[], float] = time.monotonic):
         self.total = total
         self.done = done
         self.failed = 0
         self.label = label
+        self.unit = unit
         self.stream = stream if stream is not None else sys.stderr
         self.interval = interval
         self.clock = clock
@@ -76,7 +79,7 @@ class Progress:
                                         failed=0, rate='')
 
     def rate(self) -> float:
-        """Return runs per second since the start (resumed runs not counted)."""
+        """Return units per second since the start (resumed ones not counted)."""
         elapsed = self.clock() - self.started
         return (self.done - self.first) / elapsed if elapsed > 0 else 0.0
 
@@ -85,15 +88,15 @@ class Progress:
         rate = self.rate()
         left = (self.total - self.done) / rate if rate > 0 else float('nan')
         return (f'{self.label}: {self.done}/{self.total} done, {self.failed} failed, '
-                f'{rate:.2f} runs/s, about {_duration(left)} left')
+                f'{rate:.2f} {self.unit}/s, about {_duration(left)} left')
 
     def update(self, failed: bool = False) -> None:
-        """Count one finished run."""
+        """Count one finished unit (run or trial)."""
         self.done += 1
         self.failed += int(failed)
         if self._bar is not None:
             self._bar.update(self._task, completed=self.done, failed=self.failed,
-                             rate=f'{self.rate():.2f} runs/s')
+                             rate=f'{self.rate():.2f} {self.unit}/s')
         elif self.clock() - self._last_line >= self.interval:
             self._last_line = self.clock()
             print(self.line(), file=self.stream, flush=True)

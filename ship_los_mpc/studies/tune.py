@@ -409,7 +409,7 @@ def run_tune(spec: TuneSpec, out: str | Path, scheduler: str | None = None,
                 lambda executor, progress: _optimise(spec, study, executor, spec.trials - done,
                                                      runs_journal, progress),
                 scheduler, workers, spec.trials, done, spec.name, log=log,
-                terminal=progress_terminal)
+                terminal=progress_terminal, unit='trials')
     finally:
         runs_journal.close()
         write_trials(spec, study, out)
