@@ -160,9 +160,13 @@ class ResultStore:
         self.write_parquet()
 
     def close(self) -> None:
-        """Write the tables in run order and close the files."""
+        """Close the files; write the tables in run order from the journal."""
         self._csv_stream.close()
         self._journal.close()
+        # The journal is the record: an interrupt (Ctrl-C) that lands between a row's
+        # journal line and the rest of add() must not leave that row out of the tables.
+        journal = read_journal(self.out / JOURNAL)
+        self.rows = {key: row for key, row in journal.items() if key in self.order}
         self.write_tables()
 
 
