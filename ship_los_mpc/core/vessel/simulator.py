@@ -350,12 +350,13 @@ class VesselSimulator:
                 elapsed += h
                 if h >= remaining * (1.0 - 1e-9):
                     break
-        x = np.array(x)
-        x[2] = wrap_to_pi(x[2])
-        self._x = x
+        final = np.array(x)
+        final[2] = wrap_to_pi(final[2])
+        self._x = final
         self._time = t0 + period
-        self._state = VesselState(north=float(x[0]), east=float(x[1]), psi=float(x[2]),
-                                  u=float(x[3]), v=float(x[4]), r=float(x[5]),
+        self._state = VesselState(north=float(final[0]), east=float(final[1]),
+                                  psi=float(final[2]), u=float(final[3]), v=float(final[4]),
+                                  r=float(final[5]),
                                   delta=self._actuator.angle,
                                   delta_rate=self._actuator.rate)
         return self._state
