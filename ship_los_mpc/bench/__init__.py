@@ -36,6 +36,8 @@ startup    each node process before its first callback: imports (heavy modules n
            rclpy.init, node construction (:mod:`.startup`)
 size       cost against size: guidance step on routes of 4 .. 100,000 waypoints, the
            recorder's bytes and memory over a simulated hour (:mod:`.size`)
+sweep      the study engine: runs per second on Dask (1 and 2 workers) against a plain
+           loop over the same runs (:mod:`.sweep`)
 =========  ===============================================================================
 """
 
@@ -57,6 +59,7 @@ BENCHMARKS = {
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),
     'size': ('ship_los_mpc.bench.size', 'bench_size'),
     'startup': ('ship_los_mpc.bench.startup', 'bench_startup'),
+    'sweep': ('ship_los_mpc.bench.sweep', 'bench_sweep'),
 }
 
 
