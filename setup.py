@@ -52,6 +52,7 @@ setup(
             'mpc_controller = ship_los_mpc.nodes.mpc_controller:main',
             'mcap_recorder = ship_los_mpc.nodes.mcap_recorder:main',
             'state_estimator = ship_los_mpc.nodes.state_estimator:main',
+            'foxglove_server = ship_los_mpc.nodes.foxglove_server:main',
             'ship-los-mpc = ship_los_mpc.tools.cli:main',
         ],
     },

@@ -54,7 +54,7 @@ NODE_GROUPS = {
 #: Parameters every ROS node has; allowed in any section and ignored offline.
 ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
 #: Sections read by nodes the offline run does not start (validated by those nodes).
-OTHER_SECTIONS = ('mcap_recorder',)
+OTHER_SECTIONS = ('mcap_recorder', 'foxglove_server')
 
 #: The paper's two studies: (parameter file, label) in the order of the report.
 PAPER_RUNS = (

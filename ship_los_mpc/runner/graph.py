@@ -166,6 +166,22 @@ def recorder_node(output: Path) -> NodeSpec:
                         c.DIAGNOSTICS)))
 
 
+def foxglove_node(port: int = 8765, parameters: Optional[Mapping[str, Any]] = None) -> NodeSpec:
+    """
+    Return the spec of the Foxglove WebSocket bridge serving on ``port``.
+
+    Parameters
+    ----------
+    port : int
+        TCP port on 127.0.0.1 (the node's ``port``).
+    parameters : mapping, optional
+        Further overrides of the node's parameters (``allow_parameter_set``, ...).
+
+    """
+    return NodeSpec('foxglove_server', parameters={'port': int(port), **(parameters or {})},
+                    ready_topics=('/parameter_events',))
+
+
 def discovery_environment(directory: Path,
                           environ: Mapping[str, str] = os.environ) -> dict[str, str]:
     """
@@ -664,6 +680,10 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
         monitor.spin_once(0.05)
     processes.start(simulator, params_file)
     log(f'{scenario.name}: graph started ({", ".join(sorted(expected | {simulator.name}))})')
+    for spec in nodes:
+        if spec.name == 'foxglove_server':
+            log(f'live view: open ws://localhost:{spec.parameters["port"]} in Foxglove '
+                '(Open connection, Foxglove WebSocket)')
     monitor.last_progress = time.monotonic()
 
     final_seen_at = None

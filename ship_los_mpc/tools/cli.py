@@ -84,8 +84,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ship_los_mpc.core.scenario import load_scenario
     from ship_los_mpc.runner.graph import run_graph
     load_scenario(args.params_file)  # fail before starting processes on a bad file
+    extra = []
+    if args.foxglove:
+        from ship_los_mpc.graph import foxglove_node
+        extra.append(foxglove_node(args.foxglove_port))
     return run_graph(args.params_file, args.out, realtime=args.realtime,
-                     record=not args.no_record)
+                     record=not args.no_record, extra_nodes=extra)
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -136,11 +140,12 @@ def parameter_table() -> str:
     from ship_los_mpc.core.config import iter_items
     from ship_los_mpc.core.settings import (ControllerConfig, EstimatorConfig, GuidanceConfig,
                                             SharedConfig, SimulatorConfig)
+    from ship_los_mpc.live.config import ServerConfig
     from ship_los_mpc.recording.config import RecorderConfig
     groups = (('/** (shared: vessel_simulator, mpc_controller)', SharedConfig),
               ('vessel_simulator', SimulatorConfig), ('los_guidance', GuidanceConfig),
               ('mpc_controller', ControllerConfig), ('state_estimator', EstimatorConfig),
-              ('mcap_recorder', RecorderConfig))
+              ('mcap_recorder', RecorderConfig), ('foxglove_server', ServerConfig))
     lines = []
     for section, group in groups:
         lines += [f'**{section}**', '', '| parameter | default | unit | range | live | meaning |',
@@ -208,6 +213,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--out', required=True)
     p.add_argument('--realtime', action='store_true', help='pace by the wall clock')
     p.add_argument('--no-record', action='store_true', help='do not start mcap_recorder')
+    p.add_argument('--foxglove', action='store_true',
+                   help='also start foxglove_server, the live view (ws://localhost:8765)')
+    p.add_argument('--foxglove-port', type=int, default=8765, metavar='PORT',
+                   help='port of foxglove_server (default 8765)')
     p.set_defaults(func=cmd_run)
     p = sub.add_parser('report', help=cmd_report.__doc__)
     p.add_argument('recordings', nargs='+')

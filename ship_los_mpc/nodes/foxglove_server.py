@@ -1,0 +1,638 @@
+"""
+Serve the running graph to Foxglove over WebSocket (node ``foxglove_server``).
+
+Built on foxglove-sdk's WebSocket server (subprotocol ``foxglove.sdk.v1``). Every topic of
+the graph that matches ``topic_whitelist`` is advertised as a channel once it has a
+publisher (a wall-clock scan every ``discovery_interval``), with ``cdr`` encoding and the
+full ``ros2msg`` definition the recorder writes (:mod:`ship_los_mpc.recording.msgdefs`).
+A DDS subscription exists only while at least one client subscribes to the channel; it is
+serialized (``raw=True``) and its bytes go to the SDK unchanged, logged at the node clock at
+reception (the latest ``/clock`` then, as the recorder logs them). Every ``/clock`` is
+broadcast as the server time (Time capability).
+
+Parameters (Parameters capability): ``/<node>.<parameter>`` names of every node's parameters
+that match ``param_whitelist``, read and written through the nodes' parameter services and
+updated from ``/parameter_events``. Setting needs ``allow_parameter_set``; a value the node
+refuses keeps its old value, which the client gets back, with the node's reason as a status.
+Client publishing (ClientPublish capability) exists only with ``allow_client_publish``, to
+the topics of ``client_topic_whitelist``, for channels whose schema is the topic's type and
+messages that deserialize as it.
+
+The pure decisions are in :mod:`ship_los_mpc.live.bridge`, the parameters in
+:mod:`ship_los_mpc.live.config`. Exit status: 0 after SIGINT/SIGTERM, 1 if the server cannot
+bind, 2 for a refused parameter (also a non-loopback ``address`` without ``allow_remote``).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+import importlib
+import logging
+import threading
+from typing import Any, Optional, Sequence
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import foxglove
+from foxglove import Channel, Parameter, ParameterType, Schema
+from foxglove.websocket import Capability, StatusLevel
+from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+import rclpy.logging
+from rclpy.node import Node
+from rclpy.parameter import Parameter as RosParameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from ship_los_mpc.core.config import ConfigError, iter_items
+from ship_los_mpc.live.bridge import BridgeStats, client_channel_refusal, FOXGLOVE_HINTS, \
+    is_loopback, MESSAGE_ENCODING, parameter_name, ParameterValueError, SCHEMA_ENCODING, \
+    split_parameter_name, SubscriptionBook, to_ros_value, Whitelist
+from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
+from ship_los_mpc.nodes.common import die_with_parent, ensure_environment, EXIT_CONFIG, \
+    STREAM_QOS
+from ship_los_mpc.nodes.mcap_recorder import subscription_qos
+from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
+    to_parameter_value
+from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory
+from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinitionError
+
+NODE_NAME = 'foxglove_server'
+#: Name of the bridge's status on ``diagnostics``.
+STATUS_NAME = 'foxglove_server: bridge'
+#: Exit status when the WebSocket server cannot start (port in use, address not local).
+EXIT_BIND_ERROR = 1
+#: Queue depth of the /clock subscription (every sample is broadcast and kept).
+CLOCK_QUEUE_DEPTH = 1000
+#: Parameter events arrive in bursts (a node's start-up declares every parameter at once).
+PARAMETER_EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _message_class(type_name: str):
+    package, namespace, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.{namespace}'), name)
+
+
+def foxglove_parameter(name: str, value) -> Parameter:
+    """Return a ROS ParameterValue message as a Foxglove Parameter named ``name``."""
+    python = parameter_value_to_python(value)
+    if python is None:
+        return Parameter(name)
+    if isinstance(python, tuple):
+        python = list(python)
+    elif hasattr(python, 'tolist'):  # array.array of a numeric array parameter
+        python = python.tolist()
+    if value.type == 5:  # BYTE_ARRAY: rclpy gives a list of one-byte bytes
+        python = b''.join(python)
+    hint = FOXGLOVE_HINTS.get(value.type)
+    if hint is None:
+        return Parameter(name, value=python)
+    return Parameter(name, value=python, type=getattr(ParameterType, hint))
+
+
+class _SdkLog(logging.Handler):
+    """Count foxglove-sdk's log records (connections, full queues, invalid messages)."""
+
+    def __init__(self, server: 'FoxgloveServer') -> None:
+        super().__init__(logging.INFO)
+        self._server = server
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self._server.on_sdk_log(record.getMessage())
+
+
+class FoxgloveServer(Node):
+    """
+    The Foxglove WebSocket bridge.
+
+    Raises
+    ------
+    ConfigError
+        For a refused parameter.
+    RuntimeError
+        If the WebSocket server cannot bind its address and port.
+
+    """
+
+    node_name = NODE_NAME
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self.config = self._declare_parameters()
+        config = self.config
+        self._topics = Whitelist(config.topic_whitelist)
+        self._params = Whitelist(config.param_whitelist)
+        self._client_topics = Whitelist(config.client_topic_whitelist)
+        self.stats = BridgeStats()
+        # SDK callbacks run on the SDK's threads; the executor thread applies what they
+        # ask for (subscriptions) and owns everything else.
+        self._lock = threading.Lock()
+        self._book = SubscriptionBook()
+        self._pending: deque = deque()
+        self._channels: dict[str, tuple[Channel, str]] = {}
+        self._dds_subscriptions: dict[str, Any] = {}
+        self._single_publisher: dict[str, bool] = {}
+        self._warned: set = set()
+        self._parameter_clients: dict[str, AsyncParameterClient] = {}
+        self._parameter_types: dict[str, int] = {}
+        self._watched_parameters: set[str] = set()
+        self._client_channels: dict[tuple[int, int], Optional[tuple]] = {}
+        self._status_count = 0
+        self._clock_history = ClockHistory()
+        self._sim_time = self.get_clock().ros_time_is_active
+        self._guard = self.create_guard_condition(self._apply_pending)
+        self._clock_subscription = self.create_subscription(
+            ClockMsg, '/clock', self._on_clock,
+            QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
+            raw=True)
+        self._diagnostics = self.create_publisher(DiagnosticArray, 'diagnostics', STREAM_QOS)
+        # The SDK's own log (Rust, forwarded to Python logging) is counted, not printed.
+        self._sdk_log = _SdkLog(self)
+        sdk_logger = logging.getLogger('foxglove')
+        sdk_logger.addHandler(self._sdk_log)
+        sdk_logger.propagate = False
+        foxglove.set_log_level(logging.INFO)
+        capabilities = [Capability.Time, Capability.Parameters]
+        if config.allow_client_publish:
+            capabilities.append(Capability.ClientPublish)
+        if not is_loopback(config.address):
+            self.get_logger().warning(
+                f'serving on {config.address}, not a loopback address (allow_remote): '
+                'whoever reaches it sees the graph'
+                + (' and can set parameters' if config.allow_parameter_set else '')
+                + (' and can publish' if config.allow_client_publish else ''))
+        self._fox_context = foxglove.Context()
+        self.server = foxglove.start_server(
+            name='ship_los_mpc', host=config.address, port=config.port,
+            capabilities=capabilities, server_listener=self,
+            supported_encodings=[MESSAGE_ENCODING], context=self._fox_context,
+            message_backlog_size=config.send_queue_size)
+        # Subscribed once the server listens: the runner waits for this subscription.
+        self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
+                                 PARAMETER_EVENTS_QOS)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._discovery_timer = self.create_timer(config.discovery_interval, self._discover,
+                                                  clock=wall)
+        self._diagnostics_timer = self.create_timer(config.diagnostics_period,
+                                                    self._publish_diagnostics, clock=wall)
+        self.get_logger().info(
+            f'Foxglove WebSocket server at {self.url} (subprotocol foxglove.sdk.v1); '
+            f'parameter setting {"on" if config.allow_parameter_set else "off"}, client '
+            f'publishing {"on" if config.allow_client_publish else "off"}')
+        self._discover()
+
+    @property
+    def url(self) -> str:
+        """Return the address to open in Foxglove."""
+        host = self.config.address
+        host = 'localhost' if host in ('127.0.0.1', 'localhost') else host
+        return f'ws://{host}:{self.server.port}'
+
+    def _declare_parameters(self) -> ServerConfig:
+        values = {}
+        for name, kind, default, spec in iter_items(ServerConfig):
+            try:
+                if name in PATTERN_ITEMS:
+                    descriptor = ParameterDescriptor(
+                        name=name, description=f'{spec.description} [{spec.unit}]',
+                        additional_constraints='regular expressions, each matching the '
+                        'whole name', read_only=spec.read_only)
+                    parameter = self.declare_parameter(name, list(default), descriptor)
+                else:
+                    parameter = self.declare_parameter(
+                        name, to_parameter_value(kind, default),
+                        descriptor_for(name, kind, spec))
+            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+                raise ConfigError(name, str(error)) from None
+            values[name] = from_parameter_value(parameter.value)
+        return build_server_config(values)
+
+    def close(self) -> None:
+        """Stop the WebSocket server (clients are disconnected)."""
+        self.server.stop()
+        logging.getLogger('foxglove').removeHandler(self._sdk_log)
+
+    # -- topics -----------------------------------------------------------------------------
+
+    def _warn_once(self, key: tuple, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(text)
+
+    def _discover(self) -> None:
+        """Advertise new topics with a publisher, remove those that left the graph."""
+        present = set()
+        for topic, type_names in self.get_topic_names_and_types():
+            if not self._topics.allows(topic) or not self.count_publishers(topic):
+                continue
+            present.add(topic)
+            if topic in self._channels:
+                continue
+            if len(type_names) != 1:
+                self._warn_once(('types', topic), f'{topic} has several types '
+                                f'({", ".join(type_names)}); it is not advertised')
+                continue
+            try:
+                definition = get_message_definition(type_names[0])
+                _message_class(type_names[0])
+            except (MessageDefinitionError, ImportError, AttributeError, ValueError) as error:
+                self._warn_once(('definition', topic), f'{topic} is not advertised: {error}')
+                continue
+            channel = Channel(topic, message_encoding=MESSAGE_ENCODING, context=self._fox_context,
+                              schema=Schema(name=definition.type_name,
+                                            encoding=definition.encoding or SCHEMA_ENCODING,
+                                            data=definition.text.encode()))
+            with self._lock:
+                self._channels[topic] = (channel, type_names[0])
+        with self._lock:
+            gone = [topic for topic in self._channels if topic not in present]
+        for topic in gone:
+            self._unsubscribe_dds(topic)
+            with self._lock:
+                channel, _ = self._channels.pop(topic)
+            channel.close()
+        for topic in list(self._dds_subscriptions):
+            self._single_publisher[topic] = self.count_publishers(topic) == 1
+
+    def on_subscribe(self, client, channel) -> None:
+        """Subscribe to the channel's DDS topic if the client is its first subscriber."""
+        with self._lock:
+            if self._book.add(client.id, channel.topic):
+                self._pending.append(('subscribe', channel.topic))
+        self._guard.trigger()
+
+    def on_unsubscribe(self, client, channel) -> None:
+        """Leave the channel's DDS topic when its last client unsubscribes (or leaves)."""
+        with self._lock:
+            if self._book.remove(client.id, channel.topic):
+                self._pending.append(('unsubscribe', channel.topic))
+        self._guard.trigger()
+
+    def _apply_pending(self) -> None:
+        while True:
+            with self._lock:
+                if not self._pending:
+                    return
+                action, topic = self._pending.popleft()
+                wanted = topic in self._book.topics()
+            if action == 'subscribe' and wanted:
+                self._subscribe_dds(topic)
+            elif action == 'unsubscribe' and not wanted:
+                self._unsubscribe_dds(topic)
+
+    def _subscribe_dds(self, topic: str) -> None:
+        with self._lock:
+            entry = self._channels.get(topic)
+        if entry is None or topic in self._dds_subscriptions:
+            return
+        channel, type_name = entry
+        if topic == '/clock':
+            # Always subscribed (the server time): _on_clock forwards it while wanted.
+            self._dds_subscriptions[topic] = None
+            return
+        publishers = self.get_publishers_info_by_topic(topic)
+        offered = [info.qos_profile for info in publishers]
+        qos = subscription_qos(topic, offered, self.config.queue_depth) if offered else \
+            QoSProfile(depth=self.config.queue_depth)
+        self._single_publisher[topic] = len(publishers) == 1
+        self.stats.restart(topic)
+        self._dds_subscriptions[topic] = self.create_subscription(
+            _message_class(type_name), topic, self._forwarder(topic, channel), qos, raw=True)
+
+    def _unsubscribe_dds(self, topic: str) -> None:
+        subscription = self._dds_subscriptions.pop(topic, None)
+        if subscription is not None:
+            self.destroy_subscription(subscription)
+
+    def _forwarder(self, topic: str, channel: Channel):
+        log = channel.log
+        stats = self.stats
+        single = self._single_publisher
+        log_time = self._log_time
+
+        def forward(data: bytes, info: dict) -> None:
+            log(data, log_time=log_time(info))
+            stats.received(topic, info.get('publication_sequence_number'),
+                           single.get(topic, False))
+
+        return forward
+
+    def _log_time(self, info: dict) -> int:
+        """Return the node clock at a message's reception, ns (as the recorder logs it)."""
+        received = info.get('received_timestamp') if info else None
+        if not received:
+            return self.get_clock().now().nanoseconds
+        if not self._sim_time:
+            return received
+        if received > self._clock_history.latest_received:
+            self._drain_clock()
+        return self._clock_history.sim_time_at(received)
+
+    def _drain_clock(self) -> None:
+        """Take every /clock received so far into the clock history."""
+        handle = self._clock_subscription.handle
+        with handle:
+            while True:
+                taken = handle.take_message(ClockMsg, True)
+                if taken is None:
+                    return
+                self._on_clock(*taken)
+
+    def _on_clock(self, data: bytes, info: dict) -> None:
+        try:
+            value = clock_ns_from_cdr(data)
+        except ValueError as error:
+            self._warn_once(('clock',), f'ignoring a malformed /clock message: {error}')
+            return
+        if value < 0:
+            return
+        self._clock_history.add(info['received_timestamp'], value)
+        self.server.broadcast_time(value)
+        entry = self._channels.get('/clock')
+        if entry is not None and '/clock' in self._dds_subscriptions:
+            # A /clock message is logged at its own time, as the recorder logs it.
+            entry[0].log(data, log_time=value)
+            self.stats.received('/clock', info.get('publication_sequence_number'), True)
+
+    # -- parameters --------------------------------------------------------------------------
+
+    def _client_for(self, node: str) -> AsyncParameterClient:
+        with self._lock:
+            client = self._parameter_clients.get(node)
+            if client is None:
+                client = AsyncParameterClient(self, node)
+                self._parameter_clients[node] = client
+            return client
+
+    def _wait(self, future) -> Any:
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(self.config.parameter_timeout):
+            raise TimeoutError('no answer from the parameter service within '
+                               f'{self.config.parameter_timeout:g} s')
+        return future.result()
+
+    def _nodes(self) -> list[str]:
+        names = []
+        for name, namespace in self.get_node_names_and_namespaces():
+            full = (namespace.rstrip('/') + '/' + name) if namespace else '/' + name
+            names.append(full)
+        return sorted(set(names))
+
+    def _get(self, node: str, names: Optional[Sequence[str]]) -> list[Parameter]:
+        """Return the whitelisted parameters of ``node`` (all of them for ``names=None``)."""
+        client = self._client_for(node)
+        if not client.services_are_ready():
+            return []
+        if names is None:
+            names = self._wait(client.list_parameters()).result.names
+        names = [n for n in names if self._params.allows(n)]
+        if not names:
+            return []
+        values = self._wait(client.get_parameters(list(names))).values
+        out = []
+        for name, value in zip(names, values):
+            if value.type == 0:  # not set: the node has no such parameter
+                continue
+            full = parameter_name(node, name)
+            self._parameter_types[full] = value.type
+            out.append(foxglove_parameter(full, value))
+        return out
+
+    def _by_node(self, names: Sequence[str]) -> dict[str, list[str]]:
+        grouped: dict[str, list[str]] = {}
+        for name in names:
+            try:
+                node, parameter = split_parameter_name(name)
+            except ValueError:
+                continue
+            grouped.setdefault(node, []).append(parameter)
+        return grouped
+
+    def on_get_parameters(self, client, param_names: list[str],
+                          request_id: Optional[str] = None) -> list[Parameter]:
+        """Return the named parameters, or every whitelisted one for an empty list."""
+        out = []
+        try:
+            if not param_names:
+                for node in self._nodes():
+                    out += self._get(node, None)
+            else:
+                for node, names in self._by_node(param_names).items():
+                    out += self._get(node, names)
+        except TimeoutError as error:
+            self._status(StatusLevel.Warning, f'getting parameters: {error}')
+        return out
+
+    def on_set_parameters(self, client, parameters: list[Parameter],
+                          request_id: Optional[str] = None) -> list[Parameter]:
+        """Set parameters through the nodes' services; return the values in force after."""
+        names = [p.name for p in parameters]
+        if not self.config.allow_parameter_set:
+            self.stats.parameter_refusals += len(parameters)
+            self._status(StatusLevel.Warning, 'parameter setting is disabled on this server '
+                         f'(allow_parameter_set); not set: {", ".join(names)}')
+            return self.on_get_parameters(client, names)
+        for node, requested in self._by_parameter_node(parameters).items():
+            try:
+                self._set(node, requested)
+            except TimeoutError as error:
+                self._status(StatusLevel.Warning, f'setting parameters of {node}: {error}')
+        return self.on_get_parameters(client, names)
+
+    def _by_parameter_node(self, parameters: list[Parameter]) -> dict[str, list]:
+        grouped: dict[str, list] = {}
+        for parameter in parameters:
+            try:
+                node, name = split_parameter_name(parameter.name)
+            except ValueError as error:
+                self.stats.parameter_refusals += 1
+                self._status(StatusLevel.Warning, str(error))
+                continue
+            grouped.setdefault(node, []).append((parameter.name, name, parameter.get_value()))
+        return grouped
+
+    def _set(self, node: str, requested: list) -> None:
+        client = self._client_for(node)
+        if not client.services_are_ready():
+            self.stats.parameter_refusals += len(requested)
+            self._status(StatusLevel.Warning, f'node {node} has no parameter services')
+            return
+        allowed = []
+        for full, name, value in requested:
+            if self._params.allows(name):
+                allowed.append((full, name, value))
+            else:
+                self.stats.parameter_refusals += 1
+                self._status(StatusLevel.Warning, f'{full} not set: not in param_whitelist')
+        current = self._wait(client.get_parameters([name for _, name, _ in allowed])).values
+        to_set = []
+        for (full, name, value), old in zip(allowed, current):
+            try:
+                to_set.append((full, RosParameter(name, value=to_ros_value(old.type, value))))
+            except ParameterValueError as error:
+                self.stats.parameter_refusals += 1
+                self._status(StatusLevel.Warning, f'{full} not set: {error}')
+        if not to_set:
+            return
+        results = self._wait(client.set_parameters([p for _, p in to_set])).results
+        for (full, parameter), result in zip(to_set, results):
+            if not result.successful:
+                self.stats.parameter_refusals += 1
+                self._status(StatusLevel.Warning, f'{full} not set: {node} refused '
+                             f'{parameter.value!r}: {result.reason}')
+                self.get_logger().info(f'{node} refused {full} = {parameter.value!r}: '
+                                       f'{result.reason}')
+
+    def on_parameters_subscribe(self, param_names: list[str]) -> None:
+        """Start forwarding changes of the named parameters."""
+        with self._lock:
+            self._watched_parameters.update(param_names)
+
+    def on_parameters_unsubscribe(self, param_names: list[str]) -> None:
+        """Stop forwarding changes of the named parameters."""
+        with self._lock:
+            self._watched_parameters.difference_update(param_names)
+
+    def _on_parameter_event(self, event: ParameterEvent) -> None:
+        with self._lock:
+            watched = set(self._watched_parameters)
+        if not watched:
+            return
+        changed = [foxglove_parameter(parameter_name(event.node, p.name), p.value)
+                   for p in list(event.new_parameters) + list(event.changed_parameters)
+                   if parameter_name(event.node, p.name) in watched]
+        changed += [Parameter(parameter_name(event.node, p.name))
+                    for p in event.deleted_parameters
+                    if parameter_name(event.node, p.name) in watched]
+        if changed:
+            self.server.publish_parameter_values(changed)
+
+    # -- client publishing -------------------------------------------------------------------
+
+    def on_client_advertise(self, client, channel) -> None:
+        """Accept a client channel to a whitelisted topic with its type, or refuse it."""
+        absolute = channel.topic if channel.topic.startswith('/') else '/' + channel.topic
+        types = dict(self.get_topic_names_and_types())
+        ros_type = types.get(absolute, [None])[0] if len(types.get(absolute, ())) == 1 \
+            else None
+        reason = client_channel_refusal(channel.topic, channel.encoding,
+                                        channel.schema_name or '', ros_type,
+                                        self.config.allow_client_publish, self._client_topics)
+        key = (client.id, channel.id)
+        if reason is not None:
+            with self._lock:
+                self._client_channels[key] = None
+            self.stats.refused_client_messages += 1
+            self._status(StatusLevel.Error, f'client channel {channel.topic} refused: {reason}')
+            return
+        msg_class = _message_class(ros_type)
+        publisher = self.create_publisher(msg_class, absolute, STREAM_QOS)
+        with self._lock:
+            self._client_channels[key] = (absolute, msg_class, publisher)
+        self.get_logger().info(f'client {client.id} publishes to {absolute} [{ros_type}]')
+
+    def on_client_unadvertise(self, client, client_channel_id: int) -> None:
+        """Drop the publisher of a client channel."""
+        with self._lock:
+            entry = self._client_channels.pop((client.id, client_channel_id), None)
+        if entry is not None:
+            self.destroy_publisher(entry[2])
+
+    def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
+        """Publish a client's message if its channel was accepted and it is of the type."""
+        with self._lock:
+            entry = self._client_channels.get((client.id, client_channel_id))
+        if entry is None:
+            # Refused channel (reported when advertised): dropped, counted.
+            self.stats.refused_client_messages += 1
+            return
+        topic, msg_class, publisher = entry
+        try:
+            deserialize_message(bytes(data), msg_class)
+        except Exception as error:  # noqa: B902 - rclpy raises several kinds for bad CDR
+            self.stats.refused_client_messages += 1
+            self._status(StatusLevel.Error, f'message on {topic} dropped: not a '
+                         f'{msg_class.__name__} ({type(error).__name__})', key=('bad', topic))
+            return
+        publisher.publish(bytes(data))
+        self.stats.client_published += 1
+
+    # -- status and diagnostics --------------------------------------------------------------
+
+    def _status(self, level, message: str, key: Optional[tuple] = None) -> None:
+        """Send a status message to the clients (once per ``key`` if one is given)."""
+        if key is not None:
+            with self._lock:
+                if key in self._warned:
+                    return
+                self._warned.add(key)
+        with self._lock:
+            self._status_count += 1
+            status_id = f'{NODE_NAME}-{self._status_count}'
+        self.server.publish_status(message, level, status_id)
+
+    def on_sdk_log(self, message: str) -> None:
+        """Count one foxglove-sdk log record (called on the SDK's threads)."""
+        with self._lock:
+            event = self.stats.sdk_event(message)
+        if event in ('connected', 'disconnected', 'queue_full'):
+            self.get_logger().info(f'foxglove-sdk: {message}')
+
+    def _publish_diagnostics(self) -> None:
+        with self._lock:
+            values = self.stats.key_values(len(self._channels), self._book.topics())
+            lossy = self.stats.queue_full or sum(self.stats.dds_lost.values())
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if lossy else DiagnosticStatus.OK, name=STATUS_NAME,
+            message=f'{self.url}; ' + ('messages dropped' if lossy else 'no drops'),
+            hardware_id=NODE_NAME, values=[KeyValue(key=k, value=v) for k, v in values])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
+
+
+def main(args: Optional[Sequence[str]] = None) -> int:
+    """
+    Run the bridge until SIGINT/SIGTERM; return the process exit status.
+
+    Returns
+    -------
+    int
+        0 after a normal shutdown, 1 if the server cannot bind, 2 for a refused parameter.
+
+    """
+    ensure_environment()
+    die_with_parent()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    logger = rclpy.logging.get_logger(NODE_NAME)
+    node = None
+    code = 0
+    try:
+        node = FoxgloveServer()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except ConfigError as error:
+        logger.fatal(f'invalid parameter {error.name}: {error.reason}; the node stops')
+        code = EXIT_CONFIG
+    except RuntimeError as error:
+        logger.fatal(f'cannot start the WebSocket server: {error}')
+        code = EXIT_BIND_ERROR
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
