@@ -21,10 +21,15 @@ ROS log folder; child processes started by the test inherit it. ``ros`` adds an 
 context in that domain with an executor and a probe node to publish and collect messages.
 """
 
+import fcntl
+import hashlib
 import itertools
 import os
 from pathlib import Path
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from typing import Any, Callable
 
@@ -132,6 +137,46 @@ def ros(ros_domain):
         yield harness
     finally:
         harness.close()
+
+
+#: The npm project of the tests that run Foxglove's own TypeScript packages.
+JS_DIR = Path(__file__).resolve().parent / 'js'
+#: Stamp of the installed lock file, inside the folder ``npm ci`` replaces.
+INSTALL_STAMP = JS_DIR / 'node_modules' / '.ship_los_mpc_lock_sha256'
+
+
+def node_major_version(node: str) -> int:
+    """Return the major version of the ``node`` executable."""
+    output = subprocess.run([node, '--version'], capture_output=True, text=True,
+                            timeout=30, check=True).stdout
+    return int(output.strip().lstrip('v').split('.')[0])
+
+
+@pytest.fixture(scope='module')
+def node():
+    """Return the node executable once the pinned packages are installed in test/js."""
+    node, npm = shutil.which('node'), shutil.which('npm')
+    if node is None or npm is None:
+        pytest.skip('node and npm are needed to run the Foxglove decoders')
+    # The pinned @foxglove/rosmsg2-serialization declares node >= 20.
+    if node_major_version(node) < 20:
+        pytest.skip(f'node {node_major_version(node)} is older than the packages need (20)')
+    wanted = hashlib.sha256((JS_DIR / 'package-lock.json').read_bytes()).hexdigest()
+    # Parallel workers share test/js/node_modules: one installs, the others wait for it.
+    lock_path = Path(tempfile.gettempdir()) / (
+        'ship_los_mpc_npm_' + hashlib.sha256(str(JS_DIR).encode()).hexdigest()[:16] + '.lock')
+    with open(lock_path, 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not INSTALL_STAMP.is_file() or INSTALL_STAMP.read_text() != wanted:
+            # Scripts are not needed (the wasm decoders ship built) and not run.
+            done = subprocess.run(
+                [npm, 'ci', '--prefix', str(JS_DIR), '--ignore-scripts', '--no-audit',
+                 '--no-fund', '--loglevel=error'],
+                capture_output=True, text=True, timeout=600,
+                env=dict(os.environ, npm_config_update_notifier='false'))
+            assert done.returncode == 0, f'npm ci failed:\n{done.stdout}\n{done.stderr}'
+            INSTALL_STAMP.write_text(wanted)
+    return node
 
 
 @pytest.fixture

@@ -20,19 +20,15 @@ on Node.js with @mcap/core (indexed and streaming readers), @foxglove/rosmsg and
 @foxglove/rosmsg2-serialization, the libraries Foxglove itself uses. Every message must
 decode, with the counts and the values our Python reader gives. The npm packages are
 pinned by ``test/js/package-lock.json`` and installed with ``npm ci`` into
-``test/js/node_modules`` on first use; without ``node`` and ``npm`` the tests are skipped.
+``test/js/node_modules`` on first use (the ``node`` fixture of ``conftest.py``); without
+``node`` and ``npm`` the tests are skipped.
 """
 
 import array
-import fcntl
-import hashlib
 import json
 import math
-import os
 from pathlib import Path
-import shutil
 import subprocess
-import tempfile
 
 from conftest import next_domain
 from mcap.reader import make_reader
@@ -51,46 +47,9 @@ import yaml
 pytestmark = pytest.mark.ros
 
 REPO = Path(__file__).resolve().parent.parent
-JS_DIR = REPO / 'test' / 'js'
-SCRIPT = JS_DIR / 'decode_mcap.mjs'
-#: Stamp of the installed lock file, inside the folder ``npm ci`` replaces.
-INSTALL_STAMP = JS_DIR / 'node_modules' / '.ship_los_mpc_lock_sha256'
+SCRIPT = REPO / 'test' / 'js' / 'decode_mcap.mjs'
 TIME_LIMIT = 20.0
 CONTROL_PERIOD = 0.5
-
-
-def node_major_version(node: str) -> int:
-    """Return the major version of the ``node`` executable."""
-    output = subprocess.run([node, '--version'], capture_output=True, text=True,
-                            timeout=30, check=True).stdout
-    return int(output.strip().lstrip('v').split('.')[0])
-
-
-@pytest.fixture(scope='module')
-def node():
-    """Return the node executable once the pinned packages are installed in test/js."""
-    node, npm = shutil.which('node'), shutil.which('npm')
-    if node is None or npm is None:
-        pytest.skip('node and npm are needed to run the Foxglove decoders')
-    # The pinned @foxglove/rosmsg2-serialization declares node >= 20.
-    if node_major_version(node) < 20:
-        pytest.skip(f'node {node_major_version(node)} is older than the packages need (20)')
-    wanted = hashlib.sha256((JS_DIR / 'package-lock.json').read_bytes()).hexdigest()
-    # Parallel workers share test/js/node_modules: one installs, the others wait for it.
-    lock_path = Path(tempfile.gettempdir()) / (
-        'ship_los_mpc_npm_' + hashlib.sha256(str(JS_DIR).encode()).hexdigest()[:16] + '.lock')
-    with open(lock_path, 'w') as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not INSTALL_STAMP.is_file() or INSTALL_STAMP.read_text() != wanted:
-            # Scripts are not needed (the wasm decoders ship built) and not run.
-            done = subprocess.run(
-                [npm, 'ci', '--prefix', str(JS_DIR), '--ignore-scripts', '--no-audit',
-                 '--no-fund', '--loglevel=error'],
-                capture_output=True, text=True, timeout=600,
-                env=dict(os.environ, npm_config_update_notifier='false'))
-            assert done.returncode == 0, f'npm ci failed:\n{done.stdout}\n{done.stderr}'
-            INSTALL_STAMP.write_text(wanted)
-    return node
 
 
 def decode(node: str, path: Path, *options: str) -> tuple[int, dict]:

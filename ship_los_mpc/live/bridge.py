@@ -216,7 +216,7 @@ def client_channel_refusal(topic: str, encoding: str, schema_name: str,
     if ros_type is None:
         return f'{absolute} is not a topic of the graph (no type to check the schema against)'
     if normalise_schema_name(schema_name) != ros_type:
-        return f'{absolute}: schema {schema_name!r} is not the topic\'s type {ros_type}'
+        return f"{absolute}: schema {schema_name!r} is not the topic's type {ros_type}"
     return None
 
 

@@ -278,14 +278,20 @@ async function live(url, route, stallSeconds, bulk) {
 
 async function watch(url) {
   const state = await connectWhenUp(url, 60000);
-  await until(() => state.channels.has('/odom'), 30000, '/odom');
-  await sleep(1000);  // the other topics of the graph
-  for (const topic of state.channels.keys()) subscribe(state, topic);
+  // Odometry is advertised once the simulator runs, after every other node started.
+  await until(() => state.channels.has('/odom'), 60000, '/odom');
   const report = {};
   report.set = await request(state, 'set', () => state.client.setParameters(
     [{ name: '/los_guidance.lookahead', value: 20.0 }], 'set'));
   state.client.advertise({ topic: '/guidance/waypoints', encoding: 'cdr',
     schemaName: 'nav_msgs/msg/Path', schemaEncoding: 'ros2msg', schema: '' });
+  for (const topic of state.channels.keys()) subscribe(state, topic);
+  // Topics advertised later (discovery scan) are subscribed as they come.
+  state.client.on('advertise', (channels) => {
+    for (const channel of channels) {
+      if (!state.messages.has(channel.topic)) subscribe(state, channel.topic);
+    }
+  });
   await new Promise((resolve) => state.client.on('close', resolve));
   report.capabilities = state.serverInfo.capabilities;
   report.counts = Object.fromEntries([...state.messages].map(([t, m]) => [t, m.length]));

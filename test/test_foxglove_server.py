@@ -1,0 +1,372 @@
+"""
+The live bridge ``foxglove_server`` with Foxglove's own client library and a real graph.
+
+``test/js/live_client.mjs`` connects with @foxglove/ws-protocol's FoxgloveClient (over the
+``ws`` package, offering the subprotocol foxglove-sdk speaks, ``foxglove.sdk.v1``) and decodes
+with @foxglove/rosmsg2-serialization, pinned by ``test/js/package-lock.json`` (installed as
+for ``test_foxglove_decode.py``; without node and npm these tests are skipped).
+
+One realtime graph (``ship-los-mpc run --realtime --foxglove``, parameter setting and client
+publishing switched on) serves every check of the ``live`` fixture: odometry decoded against
+rclpy's values, time messages against ``/clock``, parameters get/set (accepted and refused, also
+seen on the node itself), a route published from the client and taken by guidance, refused
+advertisements, a client sending junk, a client that stops reading. Two short lockstep runs,
+without and with a client watching every topic (default switches: setting and publishing
+refused), must log the same run. The bind checks start the node alone.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import socket
+import subprocess
+import sys
+import threading
+
+from conftest import next_domain, RosHarness
+import numpy as np
+import pytest
+from ship_los_mpc import graph
+from ship_los_mpc.core.scenario import LOG_COLUMNS, read_log_csv
+from ship_los_mpc.graph import discovery_environment, foxglove_node, run_graph
+from ship_los_mpc.nodes.foxglove_server import STATUS_NAME
+from test_foxglove_decode import first_difference, plain
+import yaml
+
+pytestmark = pytest.mark.ros
+
+REPO = Path(__file__).resolve().parent.parent
+SCRIPT = REPO / 'test' / 'js' / 'live_client.mjs'
+CONTROL_PERIOD = 0.5
+#: The route the client publishes (north, east), m.
+ROUTE = ((0.0, 0.0), (30.0, 10.0), (90.0, 10.0))
+BULK_TOPIC = '/test/bulk'
+#: Payload of the heavy topic the stalled client subscribes to, bytes (20 per second).
+BULK_SIZE = 1_000_000
+
+
+def free_port() -> int:
+    """Return a TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+def scenario_file(root: Path, simulator: dict, server: dict) -> Path:
+    """Write the paper's first study with simulator and foxglove_server items changed."""
+    document = yaml.safe_load((REPO / 'config' / 'paper_fixed_los.yaml').read_text())
+    document['vessel_simulator']['ros__parameters'].update(simulator)
+    if server:
+        document['foxglove_server'] = {'ros__parameters': server}
+    path = root / 'scenario.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+@pytest.fixture(scope='module')
+def environment(tmp_path_factory):
+    """Give the module's graphs one ROS domain (localhost discovery)."""
+    root = tmp_path_factory.mktemp('foxglove_live')
+    with pytest.MonkeyPatch.context() as patch:
+        domain = next_domain()
+        patch.setenv('ROS_DOMAIN_ID', str(domain))
+        patch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        patch.setenv('ROS_LOG_DIR', str(root / 'ros_log'))
+        patch.setenv('AMENT_PREFIX_PATH', os.environ.get('AMENT_PREFIX_PATH') or sys.prefix)
+        patch.delenv('SHIP_LOS_MPC_PARENT_PID', raising=False)
+        for name, value in discovery_environment(root / 'dds').items():
+            patch.setenv(name, value)
+        yield root, domain
+
+
+class Probe:
+    """An rclpy node in the graph's domain, spun in a thread: what ROS itself sees."""
+
+    def __init__(self, domain: int) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from nav_msgs.msg import Odometry
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import String
+        self.harness = RosHarness(domain)
+        probe = self.harness.node
+        self.odom = {}
+        self.clock = set()
+        self.bridge_status = []
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        probe.create_subscription(Odometry, 'odom', self._on_odom, qos)
+        probe.create_subscription(Clock, '/clock', self._on_clock, qos)
+        probe.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, qos)
+        self._bulk = probe.create_publisher(String, BULK_TOPIC, 1)
+        self._bulk_message = String(data='x' * BULK_SIZE)
+        self._bulk_timer = probe.create_timer(0.05, self._publish_bulk)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.harness.executor.spin_once(timeout_sec=0.02)
+
+    def _on_odom(self, msg) -> None:
+        stamp = msg.header.stamp
+        self.odom[stamp.sec * 10**9 + stamp.nanosec] = plain(msg)
+
+    def _on_clock(self, msg) -> None:
+        self.clock.add(msg.clock.sec * 10**9 + msg.clock.nanosec)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if status.name == STATUS_NAME:
+                self.bridge_status.append({kv.key: kv.value for kv in status.values})
+
+    def _publish_bulk(self) -> None:
+        self._bulk.publish(self._bulk_message)
+
+    def stop_spinning(self) -> None:
+        """Stop the thread; the harness can then be driven from the test."""
+        self._bulk_timer.cancel()
+        self._stop.set()
+        self._thread.join()
+
+    def parameter(self, node_name: str, name: str):
+        """Return a parameter's value read through the node's own parameter service."""
+        from rclpy.parameter import parameter_value_to_python
+        from rclpy.parameter_client import AsyncParameterClient
+        client = AsyncParameterClient(self.harness.node, node_name)
+        assert self.harness.spin_until(client.services_are_ready, 20.0)
+        future = client.get_parameters([name])
+        assert self.harness.spin_until(future.done, 20.0)
+        return parameter_value_to_python(future.result().values[0])
+
+    def close(self) -> None:
+        """Destroy the probe."""
+        self.harness.close()
+
+
+def run_client(node_exe: str, *args: str, timeout: float = 240.0) -> dict:
+    """Run live_client.mjs and return its JSON report."""
+    done = subprocess.run([node_exe, str(SCRIPT), *args], capture_output=True, text=True,
+                          timeout=timeout)
+    assert done.returncode == 0, f'{done.stderr}\n{done.stdout[-2000:]}'
+    return json.loads(done.stdout)
+
+
+@pytest.fixture(scope='module')
+def live(node, environment):
+    """Run the realtime graph with the bridge and the client's checks; return what each saw."""
+    root, domain = environment
+    port = free_port()
+    params = scenario_file(root, {'real_time_factor': 4.0, 'time_limit': 600.0},
+                           {'allow_parameter_set': True, 'allow_client_publish': True,
+                            'send_queue_size': 16})
+    out = root / 'live'
+    runner = subprocess.Popen(
+        [str(Path(sys.executable).parent / 'ship-los-mpc'), 'run', str(params), '--out',
+         str(out), '--realtime', '--no-record', '--foxglove', '--foxglove-port', str(port)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env=dict(os.environ, PYTHONUNBUFFERED='1'))
+    probe = Probe(domain)
+    try:
+        lines = []
+        for line in runner.stdout:
+            lines.append(line)
+            if line.startswith(f'{params.stem}: graph started') or 'exited' in line:
+                break
+        announced = runner.stdout.readline()
+        assert announced.startswith(f'live view: open ws://localhost:{port} '), lines
+        url = f'ws://localhost:{port}'
+        protocols = run_client(node, url, 'protocols')
+        route = ';'.join(f'{north:g},{east:g}' for north, east in ROUTE)
+        report = run_client(node, url, 'live', '--route', route, '--stall', '4', '--bulk',
+                            BULK_TOPIC)
+        probe.stop_spinning()
+        horizon = probe.parameter('mpc_controller', 'horizon')
+        # Let the last diagnostics (1 s period) arrive.
+        probe.harness.spin_for(1.5)
+        runner.send_signal(signal.SIGINT)
+        assert runner.wait(60) == graph.EXIT_INTERRUPTED
+        yield {'protocols': protocols, 'report': report, 'probe': probe, 'out': out,
+               'horizon': horizon}
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+        probe.close()
+
+
+def test_only_the_sdk_subprotocol_is_served(live):
+    protocols = live['protocols']
+    assert protocols['sdk'] == {'opened': True, 'protocol': 'foxglove.sdk.v1'}
+    assert protocols['both'] == {'opened': True, 'protocol': 'foxglove.sdk.v1'}
+    # What a viewer offering only the older name gets (README: which viewers connect).
+    assert protocols['legacy'] == {'opened': False, 'status': 400}
+
+
+def test_every_topic_is_advertised_with_its_ros2msg_schema(live):
+    report = live['report']
+    assert report['capabilities'] == ['time', 'parameters', 'parametersSubscribe',
+                                      'clientPublish']
+    channels = {c['topic']: c for c in report['channels']}
+    for topic in ('/odom', '/clock', '/joint_states', '/vessel/pose', '/vessel/track',
+                  '/vessel/hull', '/rudder/command', '/guidance/path', '/guidance/los_point',
+                  '/guidance/active_segment', '/guidance/cross_track_error',
+                  '/guidance/markers', '/mpc/predicted_path', '/diagnostics'):
+        assert channels[topic]['encoding'] == 'cdr', topic
+        assert channels[topic]['schemaEncoding'] == 'ros2msg', topic
+    assert channels['/odom']['schemaName'] == 'nav_msgs/msg/Odometry'
+
+
+def test_odometry_decodes_to_rclpys_values(live):
+    odom = live['report']['odom']
+    ros = live['probe'].odom
+    assert len(odom) >= 8
+    for log_time, message in odom:
+        stamp = message['header']['stamp']
+        ns = stamp['sec'] * 10**9 + stamp['nanosec']
+        assert ns in ros, ns
+        difference = first_difference(message, ros[ns], f'odom at {ns}')
+        assert difference is None, difference
+
+
+def test_time_follows_clock(live):
+    report = live['report']
+    clock = live['probe'].clock
+    times = [int(t) for t in report['times']]
+    assert len(times) > 10
+    assert times == sorted(times) and len(set(times)) == len(times)
+    assert set(times) <= clock
+    for log_time, message in report['clock']:
+        assert int(log_time) == message['clock']['sec'] * 10**9 + message['clock']['nanosec']
+    # A message is logged at the node clock when the bridge received it: its own step's
+    # /clock, or the previous one if the odometry overtook it on the way.
+    period = int(CONTROL_PERIOD * 1e9)
+    for log_time, message in report['odom']:
+        stamp = message['header']['stamp']
+        ns = stamp['sec'] * 10**9 + stamp['nanosec']
+        assert int(log_time) in (ns, ns - period), (log_time, ns)
+
+
+def test_parameters_get_set_and_refused(live):
+    report = live['report']
+    names = report['parameter_names']
+    assert '/mpc_controller.horizon' in names and '/los_guidance.lookahead' in names
+    assert '/vessel_simulator.mode' in names
+    assert report['get'] == [{'name': '/mpc_controller.horizon', 'value': 10}]
+    assert report['set_ok'] == [{'name': '/mpc_controller.horizon', 'value': 12}]
+    # Refused by the node (horizon >= 1): the old value stays and the reason reaches the
+    # client.
+    assert report['set_bad'] == [{'name': '/mpc_controller.horizon', 'value': 12}]
+    reasons = [s['message'] for s in report['set_bad_statuses']]
+    assert any('/mpc_controller.horizon not set' in r and 'out of range' in r
+               for r in reasons), reasons
+    assert live['horizon'] == 12
+    # The subscription reports the accepted change.
+    updates = [p for update in report['parameter_updates'] for p in update['parameters']]
+    assert {'name': '/mpc_controller.horizon', 'value': 12} in updates
+
+
+def test_route_published_by_the_client_is_taken_by_guidance(live):
+    report = live['report']
+    assert report['route_taken']
+    refused = [s['message'] for s in report['refused_advertise_statuses']]
+    assert any('/vessel/pose is not in client_topic_whitelist' in r for r in refused)
+    assert any("schema 'std_msgs/msg/String'" in r for r in refused)
+    assert any("encoding 'json'" in r for r in refused)
+    assert any('dropped: not a Path' in r for r in refused)
+    guidance_log = (live['out'] / 'logs' / 'los_guidance.log').read_text()
+    assert f'new route of {len(ROUTE)} waypoints' in guidance_log
+
+
+def test_junk_is_answered_and_others_are_still_served(live):
+    junk = live['report']['junk']
+    messages = [s['message'] for s in junk['statuses']]
+    assert junk['open']
+    assert any(m.startswith('Invalid message: expected') for m in messages)
+    assert any('unknown variant `noSuchOperation`' in m for m in messages)
+    assert 'Unknown channel ID: 987654' in messages
+    assert any('Unknown binary opcode' in m for m in messages)
+    assert junk['junk_reply'] == [{'id': 'junk', 'parameters': []}]
+    status = live['probe'].bridge_status[-1]
+    assert int(status['invalid_client_messages']) >= 3
+
+
+def test_a_stalled_client_is_dropped_and_does_not_hold_up_the_others(live):
+    report = live['report']
+    # The good client got every step while the other one did not read.
+    stamps = [s['sec'] * 10**9 + s['nanosec'] for s in report['stall_odom']]
+    assert len(stamps) >= 4
+    period = int(CONTROL_PERIOD * 1e9)
+    assert np.all(np.diff(stamps) == period), stamps
+    # The SDK's queues for the stalled client overflowed: oldest data dropped, then the
+    # client disconnected when its control queue (time messages) filled.
+    assert report['stalled_closed_by_server']
+    status = live['probe'].bridge_status[-1]
+    assert int(status['client_queue_full']) >= 1
+    assert int(status['clients']) == 0
+
+
+@pytest.fixture(scope='module')
+def lockstep_runs(node, environment):
+    """Run a short lockstep graph without and with a client watching; return both logs."""
+    root, _ = environment
+    params = scenario_file(root, {'time_limit': 60.0}, {})
+    logs = {}
+    assert run_graph(str(params), str(root / 'alone'), log=lambda _: None) == \
+        graph.EXIT_INCOMPLETE
+    logs['alone'] = read_log_csv(root / 'alone' / 'trajectory.csv')
+    port = free_port()
+    client = subprocess.Popen([node, str(SCRIPT), f'ws://localhost:{port}', 'watch'],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        code = run_graph(str(params), str(root / 'watched'), log=lambda _: None,
+                         extra_nodes=[foxglove_node(port)])
+        stdout, stderr = client.communicate(timeout=60)
+    finally:
+        if client.poll() is None:
+            client.kill()
+    assert code == graph.EXIT_INCOMPLETE
+    assert client.returncode == 0, stderr
+    logs['watched'] = read_log_csv(root / 'watched' / 'trajectory.csv')
+    return logs, json.loads(stdout)
+
+
+def test_lockstep_log_is_the_same_with_a_client_connected(lockstep_runs):
+    logs, report = lockstep_runs
+    print('messages the watching client received:', report['counts'])
+    assert report['counts']['/odom'] > 0 and report['counts']['/mpc/predicted_path'] > 0
+    alone, watched = logs['alone'], logs['watched']
+    assert len(alone['t']) == len(watched['t']) == 60.0 / CONTROL_PERIOD + 1
+    for column in LOG_COLUMNS:
+        if column == 'solve_time':  # wall-clock time of each solve
+            continue
+        np.testing.assert_array_equal(alone[column], watched[column], err_msg=column)
+
+
+def test_setting_and_publishing_are_refused_by_default(lockstep_runs):
+    _, report = lockstep_runs
+    assert report['capabilities'] == ['time', 'parameters', 'parametersSubscribe']
+    assert report['set'] == [{'name': '/los_guidance.lookahead', 'type': 'float64', 'value': 4.8}]
+    messages = [s['message'] for s in report['statuses']]
+    assert any('parameter setting is disabled' in m for m in messages), messages
+    assert 'Server does not support clientPublish capability' in messages
+
+
+def start_server(*overrides: str) -> subprocess.CompletedProcess:
+    command = [str(Path(sys.executable).parent / 'foxglove_server'), '--ros-args']
+    for override in overrides:
+        command += ['-p', override]
+    return subprocess.run(command, capture_output=True, text=True, timeout=60)
+
+
+def test_non_loopback_address_is_refused_unless_allowed(ros_domain):
+    refused = start_server('address:=192.0.2.1', f'port:={free_port()}')
+    assert refused.returncode == 2
+    assert 'address' in refused.stderr and 'allow_remote' in refused.stderr
+    # Allowed: warned about, then bound (192.0.2.1 is no address of this machine, so the
+    # bind itself fails: nothing is exposed by the test).
+    allowed = start_server('address:=192.0.2.1', 'allow_remote:=true', f'port:={free_port()}')
+    assert allowed.returncode == 1
+    assert 'not a loopback address' in allowed.stderr
+    assert 'cannot start the WebSocket server' in allowed.stderr
