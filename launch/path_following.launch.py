@@ -16,12 +16,14 @@
 Launch the path-following graph on a ROS 2 installation, as ``ship-los-mpc run`` does.
 
 Nodes: ``vessel_simulator`` (the clock source, never on simulated time), ``los_guidance``
-and ``mpc_controller`` (``use_sim_time: true``), and optionally ``mcap_recorder``; all
-read the same parameter file, whose ``/**`` section holds the vessel items they share.
+and ``mpc_controller`` (``use_sim_time: true``), and optionally ``mcap_recorder`` and the
+live view ``foxglove_server``; all read the same parameter file, whose ``/**`` section holds
+the vessel items they share.
 
     ros2 launch ship_los_mpc path_following.launch.py params_file:=/path/to/scenario.yaml
     ros2 launch ship_los_mpc path_following.launch.py record:=true recording:=/tmp/run.mcap
     ros2 launch ship_los_mpc path_following.launch.py estimator:=true
+    ros2 launch ship_los_mpc path_following.launch.py realtime:=true foxglove:=true
 
 ``estimator:=true`` also starts ``state_estimator`` and remaps ``odom`` of guidance and
 controller to ``odom/filtered`` (what ``ship-los-mpc run`` does when the file sets
@@ -52,6 +54,8 @@ def generate_launch_description():
     estimator = LaunchConfiguration('estimator')
     odom = PythonExpression(["'odom/filtered' if '", estimator, "'.lower() == 'true' else "
                              "'odom'"])
+    foxglove = LaunchConfiguration('foxglove')
+    foxglove_port = LaunchConfiguration('foxglove_port')
     arguments = [
         DeclareLaunchArgument(
             'params_file', description='ROS 2 parameter file of the scenario',
@@ -67,6 +71,11 @@ def generate_launch_description():
         DeclareLaunchArgument('estimator', default_value='false',
                               description='Start state_estimator; guidance and controller '
                               'read odom/filtered'),
+        DeclareLaunchArgument('foxglove', default_value='false',
+                              description='Also start foxglove_server, the live view in '
+                              'Foxglove (ws://localhost:8765)'),
+        DeclareLaunchArgument('foxglove_port', default_value='8765',
+                              description='TCP port of foxglove_server'),
     ]
     sim_time = {'use_sim_time': True}
     simulator_lockstep = Node(package=PACKAGE, executable='vessel_simulator',
@@ -92,6 +101,10 @@ def generate_launch_description():
                     output='screen',
                     parameters=[params_file, sim_time, {'output': recording}],
                     condition=IfCondition(record))
+    live_view = Node(package=PACKAGE, executable='foxglove_server', name='foxglove_server',
+                     output='screen', parameters=[params_file, sim_time],
+                     ros_arguments=['-p', ['foxglove_server:port:=', foxglove_port]],
+                     condition=IfCondition(foxglove))
     # A node that stops (a refused parameter exits with code 2) ends the whole graph.
     shutdown_on_exit = [
         RegisterEventHandler(OnProcessExit(target_action=action,
@@ -100,6 +113,6 @@ def generate_launch_description():
         for action, name in ((simulator_lockstep, 'vessel_simulator'),
                              (simulator_realtime, 'vessel_simulator'),
                              (guidance, 'los_guidance'), (controller, 'mpc_controller'))]
-    return LaunchDescription(arguments + [recorder, state_estimator, guidance, controller,
-                                          simulator_lockstep, simulator_realtime]
+    return LaunchDescription(arguments + [recorder, state_estimator, live_view, guidance,
+                                          controller, simulator_lockstep, simulator_realtime]
                              + shutdown_on_exit)

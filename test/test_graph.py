@@ -297,8 +297,8 @@ def test_launch_file_starts_the_same_graph(monkeypatch):
     assert 'params_file' in arguments
     nodes = [e for e in entities if type(e).__name__ == 'Node']
     executables = sorted({n.kwargs['executable'] for n in nodes})
-    assert executables == ['los_guidance', 'mcap_recorder', 'mpc_controller',
-                           'state_estimator', 'vessel_simulator']
+    assert executables == ['foxglove_server', 'los_guidance', 'mcap_recorder',
+                           'mpc_controller', 'state_estimator', 'vessel_simulator']
     for node in nodes:
         assert node.kwargs['package'] == 'ship_los_mpc'
         assert node.kwargs['name'] == node.kwargs['executable']
@@ -310,3 +310,8 @@ def test_launch_file_starts_the_same_graph(monkeypatch):
                 and 'realtime' in ' '.join(n.kwargs.get('ros_arguments', []))]
     assert len(realtime) == 1
     assert realtime[0].kwargs['ros_arguments'] == ['-p', 'vessel_simulator:mode:=realtime']
+    # foxglove:=true starts the live view; its port is a node-scoped -p too.
+    assert 'foxglove' in arguments and 'foxglove_port' in arguments
+    (live_view,) = [n for n in nodes if n.kwargs['executable'] == 'foxglove_server']
+    assert live_view.kwargs['ros_arguments'][0] == '-p'
+    assert live_view.kwargs['ros_arguments'][1][0] == 'foxglove_server:port:='
