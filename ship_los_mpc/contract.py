@@ -41,6 +41,8 @@ MPC_CONTROLLER = 'mpc_controller'
 MCAP_RECORDER = 'mcap_recorder'
 #: Optional odometry Kalman filter (started when ``state_estimator.enabled``).
 STATE_ESTIMATOR = 'state_estimator'
+#: The live view: WebSocket bridge to Foxglove (not foxglove_bridge, the C++ package).
+FOXGLOVE_SERVER = 'foxglove_server'
 #: The nodes of a path-following graph, in start order; the simulator starts last.
 CORE_NODES = (LOS_GUIDANCE, MPC_CONTROLLER, VESSEL_SIMULATOR)
 
@@ -98,6 +100,8 @@ HARDWARE_ID = 'ship_los_mpc'
 GUIDANCE_STATUS = 'los_guidance: route'
 #: Status of the controller (one per odometry message it answers).
 CONTROLLER_STATUS = 'mpc_controller: control'
+#: Status of the Foxglove bridge (every ``diagnostics_period`` s of wall-clock time).
+BRIDGE_STATUS = 'foxglove_server: bridge'
 
 
 class GuidanceKey:
@@ -146,6 +150,23 @@ class ControllerKey:
     DISTURBANCE_YAW = 'disturbance_yaw'
 
 
+class BridgeKey:
+    """Keys of the Foxglove bridge's status (values are text: decimal counts, names)."""
+
+    CLIENTS = 'clients'
+    CHANNELS = 'channels'
+    SUBSCRIBED_TOPICS = 'subscribed_topics'
+    FORWARDED = 'forwarded'
+    DDS_LOST = 'dds_lost'
+    CLIENT_QUEUE_FULL = 'client_queue_full'
+    INVALID_CLIENT_MESSAGES = 'invalid_client_messages'
+    REFUSED_CLIENT_MESSAGES = 'refused_client_messages'
+    CLIENT_PUBLISHED = 'client_published'
+    PARAMETER_REFUSALS = 'parameter_refusals'
+    #: Prefix of the per-topic ``dds_lost`` keys (``dds_lost /odom``).
+    DDS_LOST_TOPIC = 'dds_lost '
+
+
 def diagnostic_bool(value: bool) -> str:
     """Return a flag as the text diagnostics carry (``true`` / ``false``)."""
     return 'true' if value else 'false'
@@ -176,6 +197,8 @@ EXIT_WRITE_ERROR = 1
 EXIT_REJECTED = 1
 #: ``ship-los-mpc param``: the node's parameter services do not answer.
 EXIT_UNREACHABLE = 3
+#: ``foxglove_server``: the WebSocket server cannot bind its address and port.
+EXIT_BIND_ERROR = 1
 
 # Environment ----------------------------------------------------------------------------
 

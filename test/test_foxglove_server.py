@@ -27,10 +27,10 @@ import threading
 from conftest import next_domain, RosHarness
 import numpy as np
 import pytest
-from ship_los_mpc import graph
+from ship_los_mpc.contract import absolute, BRIDGE_STATUS, BridgeKey, EXIT_INCOMPLETE, \
+    EXIT_INTERRUPTED, GRAPH_TOPICS, GUIDANCE_WAYPOINTS
 from ship_los_mpc.core.scenario import LOG_COLUMNS, read_log_csv
-from ship_los_mpc.graph import discovery_environment, foxglove_node, run_graph
-from ship_los_mpc.nodes.foxglove_server import STATUS_NAME
+from ship_los_mpc.runner.graph import discovery_environment, foxglove_node, run_graph
 from test_foxglove_decode import first_difference, plain
 import yaml
 
@@ -42,6 +42,8 @@ CONTROL_PERIOD = 0.5
 #: The route the client publishes (north, east), m.
 ROUTE = ((0.0, 0.0), (30.0, 10.0), (90.0, 10.0))
 BULK_TOPIC = '/test/bulk'
+#: Every topic of the graph with a publisher (guidance/waypoints has subscribers only).
+PUBLISHED_TOPICS = tuple(absolute(t) for t in GRAPH_TOPICS if t != GUIDANCE_WAYPOINTS)
 #: Payload of the heavy topic the stalled client subscribes to, bytes (20 per second).
 BULK_SIZE = 1_000_000
 
@@ -118,7 +120,7 @@ class Probe:
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            if status.name == STATUS_NAME:
+            if status.name == BRIDGE_STATUS:
                 self.bridge_status.append({kv.key: kv.value for kv in status.values})
 
     def _publish_bulk(self) -> None:
@@ -180,13 +182,13 @@ def live(node, environment):
         protocols = run_client(node, url, 'protocols')
         route = ';'.join(f'{north:g},{east:g}' for north, east in ROUTE)
         report = run_client(node, url, 'live', '--route', route, '--stall', '4', '--bulk',
-                            BULK_TOPIC)
+                            BULK_TOPIC, '--topics', ','.join(PUBLISHED_TOPICS))
         probe.stop_spinning()
         horizon = probe.parameter('mpc_controller', 'horizon')
         # Let the last diagnostics (1 s period) arrive.
         probe.harness.spin_for(1.5)
         runner.send_signal(signal.SIGINT)
-        assert runner.wait(60) == graph.EXIT_INTERRUPTED
+        assert runner.wait(60) == EXIT_INTERRUPTED
         yield {'protocols': protocols, 'report': report, 'probe': probe, 'out': out,
                'horizon': horizon}
     finally:
@@ -209,10 +211,7 @@ def test_every_topic_is_advertised_with_its_ros2msg_schema(live):
     assert report['capabilities'] == ['time', 'parameters', 'parametersSubscribe',
                                       'clientPublish']
     channels = {c['topic']: c for c in report['channels']}
-    for topic in ('/odom', '/clock', '/joint_states', '/vessel/pose', '/vessel/track',
-                  '/vessel/hull', '/rudder/command', '/guidance/path', '/guidance/los_point',
-                  '/guidance/active_segment', '/guidance/cross_track_error',
-                  '/guidance/markers', '/mpc/predicted_path', '/diagnostics'):
+    for topic in PUBLISHED_TOPICS:
         assert channels[topic]['encoding'] == 'cdr', topic
         assert channels[topic]['schemaEncoding'] == 'ros2msg', topic
     assert channels['/odom']['schemaName'] == 'nav_msgs/msg/Odometry'
@@ -289,7 +288,7 @@ def test_junk_is_answered_and_others_are_still_served(live):
     assert any('Unknown binary opcode' in m for m in messages)
     assert junk['junk_reply'] == [{'id': 'junk', 'parameters': []}]
     status = live['probe'].bridge_status[-1]
-    assert int(status['invalid_client_messages']) >= 3
+    assert int(status[BridgeKey.INVALID_CLIENT_MESSAGES]) >= 3
 
 
 def test_a_stalled_client_is_dropped_and_does_not_hold_up_the_others(live):
@@ -303,8 +302,8 @@ def test_a_stalled_client_is_dropped_and_does_not_hold_up_the_others(live):
     # client disconnected when its control queue (time messages) filled.
     assert report['stalled_closed_by_server']
     status = live['probe'].bridge_status[-1]
-    assert int(status['client_queue_full']) >= 1
-    assert int(status['clients']) == 0
+    assert int(status[BridgeKey.CLIENT_QUEUE_FULL]) >= 1
+    assert int(status[BridgeKey.CLIENTS]) == 0
 
 
 @pytest.fixture(scope='module')
@@ -314,7 +313,7 @@ def lockstep_runs(node, environment):
     params = scenario_file(root, {'time_limit': 60.0}, {})
     logs = {}
     assert run_graph(str(params), str(root / 'alone'), log=lambda _: None) == \
-        graph.EXIT_INCOMPLETE
+        EXIT_INCOMPLETE
     logs['alone'] = read_log_csv(root / 'alone' / 'trajectory.csv')
     port = free_port()
     client = subprocess.Popen([node, str(SCRIPT), f'ws://localhost:{port}', 'watch'],
@@ -326,7 +325,7 @@ def lockstep_runs(node, environment):
     finally:
         if client.poll() is None:
             client.kill()
-    assert code == graph.EXIT_INCOMPLETE
+    assert code == EXIT_INCOMPLETE
     assert client.returncode == 0, stderr
     logs['watched'] = read_log_csv(root / 'watched' / 'trajectory.csv')
     return logs, json.loads(stdout)

@@ -25,6 +25,8 @@ import ipaddress
 import re
 from typing import Any, Iterable, Optional, Sequence
 
+from ship_los_mpc.contract import absolute, BridgeKey
+
 # rcl_interfaces/msg/ParameterType values (the message's constants).
 NOT_SET = 0
 BOOL = 1
@@ -208,15 +210,15 @@ def client_channel_refusal(topic: str, encoding: str, schema_name: str,
     """
     if not enabled:
         return 'client publishing is disabled on this server (allow_client_publish)'
-    absolute = topic if topic.startswith('/') else '/' + topic
-    if not whitelist.allows(absolute):
-        return f'{absolute} is not in client_topic_whitelist'
+    name = absolute(topic)
+    if not whitelist.allows(name):
+        return f'{name} is not in client_topic_whitelist'
     if encoding != MESSAGE_ENCODING:
-        return f'{absolute}: encoding {encoding!r} is not supported (only cdr)'
+        return f'{name}: encoding {encoding!r} is not supported (only cdr)'
     if ros_type is None:
-        return f'{absolute} is not a topic of the graph (no type to check the schema against)'
+        return f'{name} is not a topic of the graph (no type to check the schema against)'
     if normalise_schema_name(schema_name) != ros_type:
-        return f"{absolute}: schema {schema_name!r} is not the topic's type {ros_type}"
+        return f"{name}: schema {schema_name!r} is not the topic's type {ros_type}"
     return None
 
 
@@ -344,18 +346,18 @@ class BridgeStats:
         """Return the diagnostics key-values (strings), totals first, then per topic."""
         subscribed = list(subscribed)
         values = [
-            ('clients', str(self.clients)),
-            ('channels', str(channels)),
-            ('subscribed_topics', ' '.join(subscribed)),
-            ('forwarded', str(sum(self.forwarded.values()))),
-            ('dds_lost', str(sum(self.dds_lost.values()))),
-            ('client_queue_full', str(self.queue_full)),
-            ('invalid_client_messages', str(self.invalid_client_messages)),
-            ('refused_client_messages', str(self.refused_client_messages)),
-            ('client_published', str(self.client_published)),
-            ('parameter_refusals', str(self.parameter_refusals)),
+            (BridgeKey.CLIENTS, str(self.clients)),
+            (BridgeKey.CHANNELS, str(channels)),
+            (BridgeKey.SUBSCRIBED_TOPICS, ' '.join(subscribed)),
+            (BridgeKey.FORWARDED, str(sum(self.forwarded.values()))),
+            (BridgeKey.DDS_LOST, str(sum(self.dds_lost.values()))),
+            (BridgeKey.CLIENT_QUEUE_FULL, str(self.queue_full)),
+            (BridgeKey.INVALID_CLIENT_MESSAGES, str(self.invalid_client_messages)),
+            (BridgeKey.REFUSED_CLIENT_MESSAGES, str(self.refused_client_messages)),
+            (BridgeKey.CLIENT_PUBLISHED, str(self.client_published)),
+            (BridgeKey.PARAMETER_REFUSALS, str(self.parameter_refusals)),
         ]
-        values += [(f'dds_lost {topic}', str(count))
+        values += [(BridgeKey.DDS_LOST_TOPIC + topic, str(count))
                    for topic, count in sorted(self.dds_lost.items()) if count]
         return values
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import re
 from typing import Any, Mapping
 
+from ship_los_mpc.contract import absolute, GUIDANCE_WAYPOINTS
 from ship_los_mpc.core.config import check, coerce, ConfigError, item, iter_items
 from ship_los_mpc.live.bridge import is_loopback
 
@@ -42,9 +43,9 @@ class ServerConfig:
                                      'they can only list, get and subscribe)', read_only=True)
     allow_client_publish: bool = item(False, '1', 'Let clients publish to the topics of '
                                       'client_topic_whitelist', read_only=True)
-    client_topic_whitelist: tuple = item(('/guidance/waypoints',), '1', 'Regular '
-                                         'expressions; topics clients may publish to when '
-                                         'allow_client_publish is true', read_only=True)
+    client_topic_whitelist: tuple = item(
+        (re.escape(absolute(GUIDANCE_WAYPOINTS)),), '1', 'Regular expressions; topics '
+        'clients may publish to when allow_client_publish is true', read_only=True)
     send_queue_size: int = item(1024, '1', 'Messages buffered per client (the SDK drops the '
                                 'oldest data message when full, and disconnects a client '
                                 'whose control queue of the same size fills)', low=16,

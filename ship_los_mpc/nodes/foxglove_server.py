@@ -49,24 +49,21 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from ship_los_mpc.contract import absolute, BRIDGE_STATUS, CLOCK, DIAGNOSTICS, \
+    EXIT_BIND_ERROR, EXIT_CONFIG, FOXGLOVE_SERVER, HARDWARE_ID
 from ship_los_mpc.core.config import ConfigError, iter_items
 from ship_los_mpc.live.bridge import BridgeStats, client_channel_refusal, FOXGLOVE_HINTS, \
     is_loopback, MESSAGE_ENCODING, parameter_name, ParameterValueError, SCHEMA_ENCODING, \
     split_parameter_name, SubscriptionBook, to_ros_value, Whitelist
 from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
-from ship_los_mpc.nodes.common import die_with_parent, ensure_environment, EXIT_CONFIG, \
-    STREAM_QOS
+from ship_los_mpc.nodes.common import die_with_parent, ensure_environment, STREAM_QOS
 from ship_los_mpc.nodes.mcap_recorder import subscription_qos
 from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
     to_parameter_value
 from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory
 from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinitionError
 
-NODE_NAME = 'foxglove_server'
-#: Name of the bridge's status on ``diagnostics``.
-STATUS_NAME = 'foxglove_server: bridge'
-#: Exit status when the WebSocket server cannot start (port in use, address not local).
-EXIT_BIND_ERROR = 1
+NODE_NAME = FOXGLOVE_SERVER
 #: Queue depth of the /clock subscription (every sample is broadcast and kept).
 CLOCK_QUEUE_DEPTH = 1000
 #: Parameter events arrive in bursts (a node's start-up declares every parameter at once).
@@ -147,10 +144,10 @@ class FoxgloveServer(Node):
         self._sim_time = self.get_clock().ros_time_is_active
         self._guard = self.create_guard_condition(self._apply_pending)
         self._clock_subscription = self.create_subscription(
-            ClockMsg, '/clock', self._on_clock,
+            ClockMsg, CLOCK, self._on_clock,
             QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
             raw=True)
-        self._diagnostics = self.create_publisher(DiagnosticArray, 'diagnostics', STREAM_QOS)
+        self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
         # The SDK's own log (Rust, forwarded to Python logging) is counted, not printed.
         self._sdk_log = _SdkLog(self)
         sdk_logger = logging.getLogger('foxglove')
@@ -291,7 +288,7 @@ class FoxgloveServer(Node):
         if entry is None or topic in self._dds_subscriptions:
             return
         channel, type_name = entry
-        if topic == '/clock':
+        if topic == CLOCK:
             # Always subscribed (the server time): _on_clock forwards it while wanted.
             self._dds_subscriptions[topic] = None
             return
@@ -353,11 +350,11 @@ class FoxgloveServer(Node):
             return
         self._clock_history.add(info['received_timestamp'], value)
         self.server.broadcast_time(value)
-        entry = self._channels.get('/clock')
-        if entry is not None and '/clock' in self._dds_subscriptions:
+        entry = self._channels.get(CLOCK)
+        if entry is not None and CLOCK in self._dds_subscriptions:
             # A /clock message is logged at its own time, as the recorder logs it.
             entry[0].log(data, log_time=value)
-            self.stats.received('/clock', info.get('publication_sequence_number'), True)
+            self.stats.received(CLOCK, info.get('publication_sequence_number'), True)
 
     # -- parameters --------------------------------------------------------------------------
 
@@ -517,10 +514,9 @@ class FoxgloveServer(Node):
 
     def on_client_advertise(self, client, channel) -> None:
         """Accept a client channel to a whitelisted topic with its type, or refuse it."""
-        absolute = channel.topic if channel.topic.startswith('/') else '/' + channel.topic
-        types = dict(self.get_topic_names_and_types())
-        ros_type = types.get(absolute, [None])[0] if len(types.get(absolute, ())) == 1 \
-            else None
+        topic = absolute(channel.topic)
+        type_names = dict(self.get_topic_names_and_types()).get(topic, ())
+        ros_type = type_names[0] if len(type_names) == 1 else None
         reason = client_channel_refusal(channel.topic, channel.encoding,
                                         channel.schema_name or '', ros_type,
                                         self.config.allow_client_publish, self._client_topics)
@@ -532,10 +528,10 @@ class FoxgloveServer(Node):
             self._status(StatusLevel.Error, f'client channel {channel.topic} refused: {reason}')
             return
         msg_class = _message_class(ros_type)
-        publisher = self.create_publisher(msg_class, absolute, STREAM_QOS)
+        publisher = self.create_publisher(msg_class, topic, STREAM_QOS)
         with self._lock:
-            self._client_channels[key] = (absolute, msg_class, publisher)
-        self.get_logger().info(f'client {client.id} publishes to {absolute} [{ros_type}]')
+            self._client_channels[key] = (topic, msg_class, publisher)
+        self.get_logger().info(f'client {client.id} publishes to {topic} [{ros_type}]')
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
         """Drop the publisher of a client channel."""
@@ -589,9 +585,9 @@ class FoxgloveServer(Node):
             values = self.stats.key_values(len(self._channels), self._book.topics())
             lossy = self.stats.queue_full or sum(self.stats.dds_lost.values())
         status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if lossy else DiagnosticStatus.OK, name=STATUS_NAME,
+            level=DiagnosticStatus.WARN if lossy else DiagnosticStatus.OK, name=BRIDGE_STATUS,
             message=f'{self.url}; ' + ('messages dropped' if lossy else 'no drops'),
-            hardware_id=NODE_NAME, values=[KeyValue(key=k, value=v) for k, v in values])
+            hardware_id=HARDWARE_ID, values=[KeyValue(key=k, value=v) for k, v in values])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics.publish(array)

@@ -58,6 +58,7 @@ from ship_los_mpc.core.run_log import log_arrays, LogRow
 from ship_los_mpc.core.scenario import limit_in_force, load_scenario, Scenario, write_log_csv
 from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, \
     odometry_values, rudder_angle, statuses
+from ship_los_mpc.live.config import ServerConfig
 
 
 @contextlib.contextmanager
@@ -166,20 +167,29 @@ def recorder_node(output: Path) -> NodeSpec:
                         c.DIAGNOSTICS)))
 
 
-def foxglove_node(port: int = 8765, parameters: Optional[Mapping[str, Any]] = None) -> NodeSpec:
+def foxglove_node(port: Optional[int] = None,
+                  parameters: Optional[Mapping[str, Any]] = None) -> NodeSpec:
     """
-    Return the spec of the Foxglove WebSocket bridge serving on ``port``.
+    Return the spec of the Foxglove WebSocket bridge (``foxglove_server``, the live view).
 
     Parameters
     ----------
-    port : int
-        TCP port on 127.0.0.1 (the node's ``port``).
+    port : int, optional
+        TCP port on 127.0.0.1 (the node's ``port``; default its default, 8765).
     parameters : mapping, optional
         Further overrides of the node's parameters (``allow_parameter_set``, ...).
 
     """
-    return NodeSpec('foxglove_server', parameters={'port': int(port), **(parameters or {})},
+    if port is None:
+        port = ServerConfig().port
+    # Ready once the server listens: the node subscribes to /parameter_events after that.
+    return NodeSpec(c.FOXGLOVE_SERVER, parameters={'port': int(port), **(parameters or {})},
                     ready_topics=('/parameter_events',))
+
+
+def live_view_url(spec: NodeSpec) -> str:
+    """Return the address a user opens in Foxglove for a ``foxglove_server`` spec."""
+    return f'ws://localhost:{spec.parameters.get("port", ServerConfig().port)}'
 
 
 def discovery_environment(directory: Path,
@@ -681,9 +691,9 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
     processes.start(simulator, params_file)
     log(f'{scenario.name}: graph started ({", ".join(sorted(expected | {simulator.name}))})')
     for spec in nodes:
-        if spec.name == 'foxglove_server':
-            log(f'live view: open ws://localhost:{spec.parameters["port"]} in Foxglove '
-                '(Open connection, Foxglove WebSocket)')
+        if spec.name == c.FOXGLOVE_SERVER:
+            log(f'live view: open {live_view_url(spec)} in Foxglove (Open connection, '
+                'Foxglove WebSocket)')
     monitor.last_progress = time.monotonic()
 
     final_seen_at = None

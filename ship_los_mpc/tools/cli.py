@@ -86,7 +86,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     load_scenario(args.params_file)  # fail before starting processes on a bad file
     extra = []
     if args.foxglove:
-        from ship_los_mpc.graph import foxglove_node
+        from ship_los_mpc.runner.graph import foxglove_node
         extra.append(foxglove_node(args.foxglove_port))
     return run_graph(args.params_file, args.out, realtime=args.realtime,
                      record=not args.no_record, extra_nodes=extra)
@@ -215,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--no-record', action='store_true', help='do not start mcap_recorder')
     p.add_argument('--foxglove', action='store_true',
                    help='also start foxglove_server, the live view (ws://localhost:8765)')
-    p.add_argument('--foxglove-port', type=int, default=8765, metavar='PORT',
+    p.add_argument('--foxglove-port', type=int, metavar='PORT',
                    help='port of foxglove_server (default 8765)')
     p.set_defaults(func=cmd_run)
     p = sub.add_parser('report', help=cmd_report.__doc__)

@@ -1,12 +1,13 @@
 #!/usr/bin/env node
 // Talk to a running foxglove_server with Foxglove's own client library and print a JSON report.
 //
-// Usage: node live_client.mjs URL MODE [--route N,E;N,E;...] [--stall SECONDS]
+// Usage: node live_client.mjs URL MODE [--route N,E;N,E;...] [--stall SECONDS] [--bulk TOPIC]
+//        [--topics T1,T2,...]
 //
 //   MODE protocols  Open a WebSocket with subprotocol foxglove.sdk.v1 and one with only the
 //                   older foxglove.websocket.v1; report the HTTP status / accepted protocol.
 //   MODE live       (graph in realtime, parameter setting and client publishing enabled)
-//                   subscribe to /odom and /clock and decode them (@foxglove/rosmsg parse,
+//                   wait for the --topics to be advertised, subscribe to /odom and /clock and decode them (@foxglove/rosmsg parse,
 //                   @foxglove/rosmsg2-serialization MessageReader), collect time messages; get
 //                   every parameter, get /mpc_controller.horizon, set it to 12 (accepted) and
 //                   to 0 (refused); publish the route --route on /guidance/waypoints and wait
@@ -186,12 +187,12 @@ async function junk(url) {
   return result;
 }
 
-async function live(url, route, stallSeconds, bulk) {
+async function live(url, route, stallSeconds, bulk, topics) {
   const report = {};
   const main = await connect(url);
   report.capabilities = main.serverInfo.capabilities;
-  await until(() => ['/odom', '/clock', '/guidance/path'].every((t) => main.channels.has(t)),
-    30000, 'the graph topics');
+  await until(() => topics.every((t) => main.channels.has(t)), 30000,
+    `the graph topics ${topics}`);
   report.channels = [...main.channels.values()].map((c) => ({ topic: c.topic,
     encoding: c.encoding, schemaName: c.schemaName, schemaEncoding: c.schemaEncoding }))
     .sort((a, b) => a.topic.localeCompare(b.topic));
@@ -312,7 +313,7 @@ async function main() {
     const route = option('--route', '0,0;20,20;60,20').split(';')
       .map((pair) => pair.split(',').map(Number));
     report = await live(url, route, Number(option('--stall', '5')),
-      option('--bulk', '/test/bulk'));
+      option('--bulk', '/test/bulk'), option('--topics', '/odom,/clock,/guidance/path').split(','));
   } else if (mode === 'watch') {
     report = await watch(url);
   } else {
