@@ -23,12 +23,13 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 
 from conftest import next_domain, RosHarness
 import numpy as np
 import pytest
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, BridgeKey, EXIT_INCOMPLETE, \
-    EXIT_INTERRUPTED, GRAPH_TOPICS, GUIDANCE_WAYPOINTS
+    EXIT_INTERRUPTED, FOXGLOVE_SERVER, GRAPH_TOPICS, GUIDANCE_WAYPOINTS
 from ship_los_mpc.core.scenario import LOG_COLUMNS, read_log_csv
 from ship_los_mpc.runner.graph import discovery_environment, foxglove_node, run_graph
 from test_foxglove_decode import first_difference, plain
@@ -126,6 +127,20 @@ class Probe:
     def _publish_bulk(self) -> None:
         self._bulk.publish(self._bulk_message)
 
+    def subscribers(self, topic: str) -> set:
+        """Return the names of the nodes subscribed to ``topic``, as the graph shows them."""
+        return {info.node_name
+                for info in self.harness.node.get_subscriptions_info_by_topic(topic)}
+
+    def wait_for(self, predicate, timeout: float = 30.0) -> bool:
+        """Wait (the probe spins in its thread) until ``predicate()`` is true."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.05)
+        return True
+
     def stop_spinning(self) -> None:
         """Stop the thread; the harness can then be driven from the test."""
         self._bulk_timer.cancel()
@@ -179,10 +194,15 @@ def live(node, environment):
         announced = runner.stdout.readline()
         assert announced.startswith(f'live view: open ws://localhost:{port} '), lines
         url = f'ws://localhost:{port}'
+        # No client yet: the bridge is in the graph but not subscribed to odometry.
+        assert probe.wait_for(lambda: FOXGLOVE_SERVER in probe.subscribers('/parameter_events'))
+        odom_before = FOXGLOVE_SERVER in probe.subscribers('/odom')
         protocols = run_client(node, url, 'protocols')
         route = ';'.join(f'{north:g},{east:g}' for north, east in ROUTE)
         report = run_client(node, url, 'live', '--route', route, '--stall', '4', '--bulk',
                             BULK_TOPIC, '--topics', ','.join(PUBLISHED_TOPICS))
+        # Every client gone: the bridge leaves the DDS topic.
+        odom_left = probe.wait_for(lambda: FOXGLOVE_SERVER not in probe.subscribers('/odom'))
         probe.stop_spinning()
         horizon = probe.parameter('mpc_controller', 'horizon')
         # Let the last diagnostics (1 s period) arrive.
@@ -190,7 +210,7 @@ def live(node, environment):
         runner.send_signal(signal.SIGINT)
         assert runner.wait(60) == EXIT_INTERRUPTED
         yield {'protocols': protocols, 'report': report, 'probe': probe, 'out': out,
-               'horizon': horizon}
+               'horizon': horizon, 'odom_before': odom_before, 'odom_left': odom_left}
     finally:
         if runner.poll() is None:
             runner.kill()
@@ -215,6 +235,12 @@ def test_every_topic_is_advertised_with_its_ros2msg_schema(live):
         assert channels[topic]['encoding'] == 'cdr', topic
         assert channels[topic]['schemaEncoding'] == 'ros2msg', topic
     assert channels['/odom']['schemaName'] == 'nav_msgs/msg/Odometry'
+
+
+def test_dds_topics_are_subscribed_only_while_a_client_subscribes(live):
+    assert not live['odom_before']
+    assert live['report']['odom']
+    assert live['odom_left']
 
 
 def test_odometry_decodes_to_rclpys_values(live):

@@ -431,7 +431,7 @@ class FoxgloveServer(Node):
         """Set parameters through the nodes' services; return the values in force after."""
         names = [p.name for p in parameters]
         if not self.config.allow_parameter_set:
-            self.stats.parameter_refusals += len(parameters)
+            self._count('parameter_refusals', len(parameters))
             self._status(StatusLevel.Warning, 'parameter setting is disabled on this server '
                          f'(allow_parameter_set); not set: {", ".join(names)}')
             return self.on_get_parameters(client, names)
@@ -448,7 +448,7 @@ class FoxgloveServer(Node):
             try:
                 node, name = split_parameter_name(parameter.name)
             except ValueError as error:
-                self.stats.parameter_refusals += 1
+                self._count('parameter_refusals', 1)
                 self._status(StatusLevel.Warning, str(error))
                 continue
             grouped.setdefault(node, []).append((parameter.name, name, parameter.get_value()))
@@ -457,7 +457,7 @@ class FoxgloveServer(Node):
     def _set(self, node: str, requested: list) -> None:
         client = self._client_for(node)
         if not client.services_are_ready():
-            self.stats.parameter_refusals += len(requested)
+            self._count('parameter_refusals', len(requested))
             self._status(StatusLevel.Warning, f'node {node} has no parameter services')
             return
         allowed = []
@@ -465,7 +465,7 @@ class FoxgloveServer(Node):
             if self._params.allows(name):
                 allowed.append((full, name, value))
             else:
-                self.stats.parameter_refusals += 1
+                self._count('parameter_refusals', 1)
                 self._status(StatusLevel.Warning, f'{full} not set: not in param_whitelist')
         current = self._wait(client.get_parameters([name for _, name, _ in allowed])).values
         to_set = []
@@ -473,14 +473,14 @@ class FoxgloveServer(Node):
             try:
                 to_set.append((full, RosParameter(name, value=to_ros_value(old.type, value))))
             except ParameterValueError as error:
-                self.stats.parameter_refusals += 1
+                self._count('parameter_refusals', 1)
                 self._status(StatusLevel.Warning, f'{full} not set: {error}')
         if not to_set:
             return
         results = self._wait(client.set_parameters([p for _, p in to_set])).results
         for (full, parameter), result in zip(to_set, results):
             if not result.successful:
-                self.stats.parameter_refusals += 1
+                self._count('parameter_refusals', 1)
                 self._status(StatusLevel.Warning, f'{full} not set: {node} refused '
                              f'{parameter.value!r}: {result.reason}')
                 self.get_logger().info(f'{node} refused {full} = {parameter.value!r}: '
@@ -524,7 +524,7 @@ class FoxgloveServer(Node):
         if reason is not None:
             with self._lock:
                 self._client_channels[key] = None
-            self.stats.refused_client_messages += 1
+            self._count('refused_client_messages', 1)
             self._status(StatusLevel.Error, f'client channel {channel.topic} refused: {reason}')
             return
         msg_class = _message_class(ros_type)
@@ -546,18 +546,18 @@ class FoxgloveServer(Node):
             entry = self._client_channels.get((client.id, client_channel_id))
         if entry is None:
             # Refused channel (reported when advertised): dropped, counted.
-            self.stats.refused_client_messages += 1
+            self._count('refused_client_messages', 1)
             return
         topic, msg_class, publisher = entry
         try:
             deserialize_message(bytes(data), msg_class)
         except Exception as error:  # noqa: B902 - rclpy raises several kinds for bad CDR
-            self.stats.refused_client_messages += 1
+            self._count('refused_client_messages', 1)
             self._status(StatusLevel.Error, f'message on {topic} dropped: not a '
                          f'{msg_class.__name__} ({type(error).__name__})', key=('bad', topic))
             return
         publisher.publish(bytes(data))
-        self.stats.client_published += 1
+        self._count('client_published', 1)
 
     # -- status and diagnostics --------------------------------------------------------------
 
@@ -572,6 +572,11 @@ class FoxgloveServer(Node):
             self._status_count += 1
             status_id = f'{NODE_NAME}-{self._status_count}'
         self.server.publish_status(message, level, status_id)
+
+    def _count(self, counter: str, amount: int) -> None:
+        """Add to one of the bridge's counters (called on the SDK's threads)."""
+        with self._lock:
+            setattr(self.stats, counter, getattr(self.stats, counter) + amount)
 
     def on_sdk_log(self, message: str) -> None:
         """Count one foxglove-sdk log record (called on the SDK's threads)."""

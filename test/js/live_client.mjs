@@ -14,6 +14,10 @@
 //                   for guidance's /guidance/path to show it; refused advertisements; a second
 //                   client that sends junk; a third that subscribes to everything and stops
 //                   reading for --stall s while this one keeps counting /odom.
+//   MODE latency    (benchmark; bridge without sim time, so a message's log time is its DDS
+//                   reception by the bridge) subscribe to every channel without decoding and
+//                   report, per topic, client reception minus log time in microseconds until
+//                   the server goes away or --seconds pass.
 //   MODE watch      (lockstep graph, default switches) subscribe to every channel, try to set a
 //                   parameter and to publish a route (both must be refused), and stay connected
 //                   until the server goes away; report what arrived.
@@ -300,6 +304,29 @@ async function watch(url) {
   return report;
 }
 
+async function latency(url, seconds) {
+  const state = await connectWhenUp(url, 60000);
+  state.decode = false;
+  const delays = {};
+  const now = () => BigInt(Math.round((performance.timeOrigin + performance.now()) * 1e6));
+  state.client.on('message', (event) => {
+    const topic = state.subscriptions.get(event.subscriptionId);
+    (delays[topic] ??= []).push(Number(now() - event.timestamp) / 1000);
+  });
+  const subscribeNew = () => {
+    for (const topic of state.channels.keys()) {
+      if (!state.messages.has(topic)) subscribe(state, topic);
+    }
+  };
+  await until(() => state.channels.has('/odom'), 60000, '/odom');
+  subscribeNew();
+  state.client.on('advertise', subscribeNew);
+  const deadline = Date.now() + seconds * 1000;
+  await until(() => state.closed || Date.now() > deadline, seconds * 1000 + 60000, 'the end');
+  if (!state.closed) state.client.close();
+  return { delays_us: delays, bytes: state.bytes };
+}
+
 async function main() {
   const [url, mode, ...rest] = process.argv.slice(2);
   const option = (name, fallback) => {
@@ -314,10 +341,12 @@ async function main() {
       .map((pair) => pair.split(',').map(Number));
     report = await live(url, route, Number(option('--stall', '5')),
       option('--bulk', '/test/bulk'), option('--topics', '/odom,/clock,/guidance/path').split(','));
+  } else if (mode === 'latency') {
+    report = await latency(url, Number(option('--seconds', '30')));
   } else if (mode === 'watch') {
     report = await watch(url);
   } else {
-    throw new Error('usage: live_client.mjs URL protocols|live|watch [options]');
+    throw new Error('usage: live_client.mjs URL protocols|live|latency|watch [options]');
   }
   process.stdout.write(JSON.stringify(report));
   process.exit(0);
