@@ -30,6 +30,8 @@ graph      the node graph in lockstep: wall time, real-time factor, identity wit
            offline run, where the CPU time goes (:mod:`.graph_runs`)
 latency    realtime mode: odometry message to rudder command, p50/p99
 recorder   the MCAP recorder at 100 Hz odometry and under a rising message rate
+foxglove   the live bridge at 100 Hz odometry: DDS reception to client, p50/p99; its CPU
+           (:mod:`.foxglove_live`)
 =========  ===============================================================================
 """
 
@@ -48,6 +50,7 @@ BENCHMARKS = {
     'graph': ('ship_los_mpc.bench.graph_runs', 'bench_graph'),
     'latency': ('ship_los_mpc.bench.graph_runs', 'bench_latency'),
     'recorder': ('ship_los_mpc.bench.graph_runs', 'bench_recorder'),
+    'foxglove': ('ship_los_mpc.bench.foxglove_live', 'bench_foxglove'),
 }
 
 

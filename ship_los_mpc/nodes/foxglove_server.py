@@ -616,6 +616,8 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     code = 0
     try:
         node = FoxgloveServer()
+        # Not the events executor of the other nodes: rclpy 7.1.6's has no guard conditions
+        # and fails on subscriptions made while it spins (as the recorder's).
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()

@@ -348,8 +348,8 @@ async function main() {
   } else {
     throw new Error('usage: live_client.mjs URL protocols|live|latency|watch [options]');
   }
-  process.stdout.write(JSON.stringify(report));
-  process.exit(0);
+  // Exit only once the report is written: stdout is asynchronous when it is a pipe.
+  process.stdout.write(JSON.stringify(report), () => process.exit(0));
 }
 
 main().catch((error) => {
