@@ -197,8 +197,6 @@ EXIT_WRITE_ERROR = 1
 EXIT_REJECTED = 1
 #: ``ship-los-mpc param``: the node's parameter services do not answer.
 EXIT_UNREACHABLE = 3
-#: ``foxglove_server``: the WebSocket server cannot bind its address and port.
-EXIT_BIND_ERROR = 1
 
 # Environment ----------------------------------------------------------------------------
 

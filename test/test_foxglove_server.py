@@ -237,6 +237,19 @@ def test_every_topic_is_advertised_with_its_ros2msg_schema(live):
     assert channels['/odom']['schemaName'] == 'nav_msgs/msg/Odometry'
 
 
+def test_the_shipped_layout_finds_its_topics_live(live):
+    # The topics the layout's panels show (3D topics, plot paths); /clicked_point and the
+    # like are the 3D panel's publish defaults, not data.
+    layout = json.loads((REPO / 'config' / 'foxglove_layout.json').read_text())
+    used = set()
+    for panel in layout['configById'].values():
+        used.update(panel.get('topics', {}))
+        used.update(path['value'].split('.')[0] for path in panel.get('paths', []))
+    assert len(used) >= 10
+    advertised = {c['topic'] for c in live['report']['channels']}
+    assert used <= advertised, used - advertised
+
+
 def test_dds_topics_are_subscribed_only_while_a_client_subscribes(live):
     assert not live['odom_before']
     assert live['report']['odom']
@@ -392,6 +405,6 @@ def test_non_loopback_address_is_refused_unless_allowed(ros_domain):
     # Allowed: warned about, then bound (192.0.2.1 is no address of this machine, so the
     # bind itself fails: nothing is exposed by the test).
     allowed = start_server('address:=192.0.2.1', 'allow_remote:=true', f'port:={free_port()}')
-    assert allowed.returncode == 1
+    assert allowed.returncode == 2
     assert 'not a loopback address' in allowed.stderr
-    assert 'cannot start the WebSocket server' in allowed.stderr
+    assert 'invalid parameter address: cannot serve on 192.0.2.1' in allowed.stderr

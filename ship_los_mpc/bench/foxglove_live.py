@@ -19,18 +19,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 import shutil
 import socket
 import subprocess
 import tempfile
-import threading
-import time
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from ship_los_mpc.bench.common import config_file, ms, Stats, table
-from ship_los_mpc.bench.graph_runs import _children, _run_graph, write_params
+from ship_los_mpc.bench.graph_runs import _run_graph, NodeWatcher, write_params
 from ship_los_mpc.contract import CLOCK, FOXGLOVE_SERVER, ODOM
 from ship_los_mpc.runner.graph import foxglove_node, NodeSpec
 
@@ -60,48 +57,24 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-class _CpuSampler:
-    """Sample the CPU time (user + system) of the bridge process every 0.1 s."""
+def cpu_share(samples: Sequence[tuple[float, float]], skip: float = 3.0) -> float:
+    """
+    Return CPU seconds per wall second after the first ``skip`` s (start-up).
 
-    def __init__(self) -> None:
-        self.samples: list[tuple[float, float]] = []
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._ticks = os.sysconf('SC_CLK_TCK')
+    Parameters
+    ----------
+    samples : sequence of (float, float)
+        (monotonic time, CPU time so far) of one process, s (:class:`NodeWatcher`).
+    skip : float
+        Wall seconds left out at the start, s.
 
-    def __enter__(self) -> '_CpuSampler':
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
-
-    def _run(self) -> None:
-        pid = None
-        while not self._stop.is_set():
-            if pid is None:
-                pid = next((p for p, command in _children().items()
-                            if f'/{FOXGLOVE_SERVER} ' in command + ' '), None)
-            if pid is not None:
-                try:
-                    stat = Path(f'/proc/{pid}/stat').read_text()
-                    fields = stat[stat.rindex(')') + 2:].split()
-                    cpu = (int(fields[11]) + int(fields[12])) / self._ticks
-                    self.samples.append((time.monotonic(), cpu))
-                except (OSError, ValueError, IndexError):
-                    pid = None
-            self._stop.wait(0.1)
-
-    def share(self, skip: float = 3.0) -> float:
-        """Return CPU seconds per wall second after the first ``skip`` s (start-up)."""
-        if not self.samples:
-            return float('nan')
-        start = self.samples[0][0] + skip
-        window = [(t, cpu) for t, cpu in self.samples if t >= start]
-        if len(window) < 2:
-            return float('nan')
-        return (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
+    """
+    if not samples:
+        return float('nan')
+    window = [(t, cpu) for t, cpu in samples if t >= samples[0][0] + skip]
+    if len(window) < 2:
+        return float('nan')
+    return (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
 
 
 def _bridge(port: int) -> NodeSpec:
@@ -142,12 +115,12 @@ def bench_foxglove(out: Callable[[str], None] = print, params: str = 'paper_fixe
         client = subprocess.Popen(
             [node, str(CLIENT), f'ws://localhost:{port}', 'latency', '--seconds',
              str(time_limit + 60)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        with _CpuSampler() as watched:
+        with NodeWatcher() as watched:
             code, wall = _run_graph(path, folder / 'watched', realtime=True,
                                     extra_nodes=[_bridge(port)])
         stdout, stderr = client.communicate(timeout=120)
         report = json.loads(stdout) if client.returncode == 0 else {'delays_us': {}}
-        idle, idle_code = _CpuSampler(), None
+        idle, idle_code = NodeWatcher(), None
         if idle_run:
             with idle:
                 idle_code, _ = _run_graph(path, folder / 'idle', realtime=True,
@@ -164,10 +137,13 @@ def bench_foxglove(out: Callable[[str], None] = print, params: str = 'paper_fixe
     out(f'\n### Live bridge at 100 Hz odometry ({params}, control period {period} s, '
         f'realtime, {time_limit:g} s; one client subscribed to every topic)\n')
     out(table(('topic', 'messages', 'p50 (ms)', 'p99 (ms)', 'worst (ms)'), rows))
-    out(f'\n(/clock is left out: it is logged at its own simulated time; {len(report["delays_us"].get(CLOCK, []))} '
+    clock_count = len(report['delays_us'].get(CLOCK, []))
+    out(f'\n(/clock is left out: it is logged at its own simulated time; {clock_count} '
         'received)')
-    out(f'\nbridge CPU (user + system, after 3 s of start-up): {watched.share():.1%} of one '
-        f'core with the client, {idle.share():.1%} without a client; '
+    busy = cpu_share(watched.cpu.get(FOXGLOVE_SERVER, []))
+    quiet = cpu_share(idle.cpu.get(FOXGLOVE_SERVER, []))
+    out(f'\nbridge CPU (user + system, after 3 s of start-up): {busy:.1%} of one core with '
+        f'the client, {quiet:.1%} without a client; '
         f'{report.get("bytes", 0) / 1e6:.1f} MB to the client; graph exit codes {code}, '
         f'{idle_code}, wall {wall:.1f} s')
     odom_steps = len(report['delays_us'].get(f'/{ODOM}', []))

@@ -60,7 +60,8 @@ from ship_los_mpc.contract import nanoseconds_to_sec_nanosec
 from ship_los_mpc.core.scenario import load_scenario, LOG_COLUMNS, read_log_csv
 
 #: Executables of the graph, as run_graph names them.
-NODE_NAMES = ('vessel_simulator', 'los_guidance', 'mpc_controller', 'mcap_recorder')
+NODE_NAMES = ('vessel_simulator', 'los_guidance', 'mpc_controller', 'mcap_recorder',
+              'foxglove_server')
 #: Largest difference of a graph log column from the offline log counted as identical
 #: (the graph's time is the stamp in ns, the offline time a sum of periods).
 IDENTICAL = 1e-9
@@ -125,6 +126,16 @@ def _peak_memory(pid: int) -> Optional[int]:
     return None
 
 
+def _cpu_time(pid: int) -> Optional[float]:
+    """Return the CPU time (user + system) a process has used so far, s."""
+    try:
+        stat = Path(f'/proc/{pid}/stat').read_text()
+        fields = stat[stat.rindex(')') + 2:].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def py_spy() -> Optional[str]:
     """Return the py-spy executable next to the interpreter or on PATH, if any."""
     local = Path(sys.executable).parent / 'py-spy'
@@ -147,6 +158,8 @@ class NodeWatcher:
     def __init__(self, profile_dir: Optional[Path] = None) -> None:
         self.pids: dict[str, int] = {}
         self.peak_memory: dict[str, int] = {}
+        #: Per node, (monotonic time, CPU time used so far) every 50 ms, s.
+        self.cpu: dict[str, list[tuple[float, float]]] = {}
         self._profile_dir = profile_dir
         self._samplers: list[subprocess.Popen] = []
         self._stop = threading.Event()
@@ -178,6 +191,9 @@ class NodeWatcher:
                 memory = _peak_memory(pid)
                 if memory is not None:
                     self.peak_memory[name] = max(memory, self.peak_memory.get(name, 0))
+                cpu = _cpu_time(pid)
+                if cpu is not None:
+                    self.cpu.setdefault(name, []).append((time.monotonic(), cpu))
             self._stop.wait(0.05)
 
     def _profile(self, name: str, pid: int) -> None:

@@ -19,8 +19,9 @@ the topics of ``client_topic_whitelist``, for channels whose schema is the topic
 messages that deserialize as it.
 
 The pure decisions are in :mod:`ship_los_mpc.live.bridge`, the parameters in
-:mod:`ship_los_mpc.live.config`. Exit status: 0 after SIGINT/SIGTERM, 1 if the server cannot
-bind, 2 for a refused parameter (also a non-loopback ``address`` without ``allow_remote``).
+:mod:`ship_los_mpc.live.config`. Exit status: 0 after SIGINT/SIGTERM, 2 for a refused parameter
+(also a non-loopback ``address`` without ``allow_remote``, and an address and port the server
+cannot bind).
 """
 
 from __future__ import annotations
@@ -39,33 +40,28 @@ from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-import rclpy.logging
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
-from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, CLOCK, DIAGNOSTICS, \
-    EXIT_BIND_ERROR, EXIT_CONFIG, FOXGLOVE_SERVER, HARDWARE_ID
+    FOXGLOVE_SERVER, HARDWARE_ID
 from ship_los_mpc.core.config import ConfigError, iter_items
 from ship_los_mpc.live.bridge import BridgeStats, client_channel_refusal, FOXGLOVE_HINTS, \
     is_loopback, MESSAGE_ENCODING, parameter_name, ParameterValueError, SCHEMA_ENCODING, \
     split_parameter_name, SubscriptionBook, to_ros_value, Whitelist
 from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
-from ship_los_mpc.nodes.common import die_with_parent, ensure_environment, STREAM_QOS
+from ship_los_mpc.nodes.common import run_node, STREAM_QOS
 from ship_los_mpc.nodes.mcap_recorder import subscription_qos
 from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
     to_parameter_value
-from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory
+from ship_los_mpc.nodes.reception_clock import ReceptionClock
 from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinitionError
 
 NODE_NAME = FOXGLOVE_SERVER
-#: Queue depth of the /clock subscription (every sample is broadcast and kept).
-CLOCK_QUEUE_DEPTH = 1000
 #: Parameter events arrive in bursts (a node's start-up declares every parameter at once).
 PARAMETER_EVENTS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -111,8 +107,7 @@ class FoxgloveServer(Node):
     ------
     ConfigError
         For a refused parameter.
-    RuntimeError
-        If the WebSocket server cannot bind its address and port.
+        Also (naming ``address`` or ``port``) if the WebSocket server cannot bind.
 
     """
 
@@ -140,13 +135,7 @@ class FoxgloveServer(Node):
         self._watched_parameters: set[str] = set()
         self._client_channels: dict[tuple[int, int], Optional[tuple]] = {}
         self._status_count = 0
-        self._clock_history = ClockHistory()
-        self._sim_time = self.get_clock().ros_time_is_active
         self._guard = self.create_guard_condition(self._apply_pending)
-        self._clock_subscription = self.create_subscription(
-            ClockMsg, CLOCK, self._on_clock,
-            QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
-            raw=True)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
         # The SDK's own log (Rust, forwarded to Python logging) is counted, not printed.
         self._sdk_log = _SdkLog(self)
@@ -164,11 +153,20 @@ class FoxgloveServer(Node):
                 + (' and can set parameters' if config.allow_parameter_set else '')
                 + (' and can publish' if config.allow_client_publish else ''))
         self._fox_context = foxglove.Context()
-        self.server = foxglove.start_server(
-            name='ship_los_mpc', host=config.address, port=config.port,
-            capabilities=capabilities, server_listener=self,
-            supported_encodings=[MESSAGE_ENCODING], context=self._fox_context,
-            message_backlog_size=config.send_queue_size)
+        try:
+            self.server = foxglove.start_server(
+                name='ship_los_mpc', host=config.address, port=config.port,
+                capabilities=capabilities, server_listener=self,
+                supported_encodings=[MESSAGE_ENCODING], context=self._fox_context,
+                message_backlog_size=config.send_queue_size)
+        except RuntimeError as error:  # foxglove-sdk's FoxgloveError
+            sdk_logger.removeHandler(self._sdk_log)
+            raise ConfigError('port' if 'in use' in str(error) else 'address',
+                              f'cannot serve on {config.address}:{config.port}: '
+                              f'{error}') from None
+        # The server time follows /clock (every sample is broadcast); log times are the
+        # node clock at reception, as the recorder's.
+        self._reception = ReceptionClock(self, on_clock=self._on_clock)
         # Subscribed once the server listens: the runner waits for this subscription.
         self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
                                  PARAMETER_EVENTS_QOS)
@@ -209,10 +207,11 @@ class FoxgloveServer(Node):
             values[name] = from_parameter_value(parameter.value)
         return build_server_config(values)
 
-    def close(self) -> None:
-        """Stop the WebSocket server (clients are disconnected)."""
+    def destroy_node(self) -> None:
+        """Stop the WebSocket server (clients are disconnected), then destroy the node."""
         self.server.stop()
         logging.getLogger('foxglove').removeHandler(self._sdk_log)
+        super().destroy_node()
 
     # -- topics -----------------------------------------------------------------------------
 
@@ -310,7 +309,7 @@ class FoxgloveServer(Node):
         log = channel.log
         stats = self.stats
         single = self._single_publisher
-        log_time = self._log_time
+        log_time = self._reception.at
 
         def forward(data: bytes, info: dict) -> None:
             log(data, log_time=log_time(info))
@@ -319,36 +318,8 @@ class FoxgloveServer(Node):
 
         return forward
 
-    def _log_time(self, info: dict) -> int:
-        """Return the node clock at a message's reception, ns (as the recorder logs it)."""
-        received = info.get('received_timestamp') if info else None
-        if not received:
-            return self.get_clock().now().nanoseconds
-        if not self._sim_time:
-            return received
-        if received > self._clock_history.latest_received:
-            self._drain_clock()
-        return self._clock_history.sim_time_at(received)
-
-    def _drain_clock(self) -> None:
-        """Take every /clock received so far into the clock history."""
-        handle = self._clock_subscription.handle
-        with handle:
-            while True:
-                taken = handle.take_message(ClockMsg, True)
-                if taken is None:
-                    return
-                self._on_clock(*taken)
-
-    def _on_clock(self, data: bytes, info: dict) -> None:
-        try:
-            value = clock_ns_from_cdr(data)
-        except ValueError as error:
-            self._warn_once(('clock',), f'ignoring a malformed /clock message: {error}')
-            return
-        if value < 0:
-            return
-        self._clock_history.add(info['received_timestamp'], value)
+    def _on_clock(self, data: bytes, info: dict, value: int) -> None:
+        """Broadcast one /clock as the server time; forward it while a client wants it."""
         self.server.broadcast_time(value)
         entry = self._channels.get(CLOCK)
         if entry is not None and CLOCK in self._dds_subscriptions:
@@ -598,6 +569,16 @@ class FoxgloveServer(Node):
         self._diagnostics.publish(array)
 
 
+def single_threaded_executor(context: rclpy.Context) -> SingleThreadedExecutor:
+    """
+    Return the bridge's executor: not the events executor of the other nodes.
+
+    rclpy 7.1.6's events executor has no guard conditions and fails on subscriptions made
+    while it spins (the recorder uses SingleThreadedExecutor for the same reason).
+    """
+    return SingleThreadedExecutor(context=context)
+
+
 def main(args: Optional[Sequence[str]] = None) -> int:
     """
     Run the bridge until SIGINT/SIGTERM; return the process exit status.
@@ -605,36 +586,11 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     Returns
     -------
     int
-        0 after a normal shutdown, 1 if the server cannot bind, 2 for a refused parameter.
+        0 after a normal shutdown, 2 for a refused parameter or an address and port the
+        server cannot bind.
 
     """
-    ensure_environment()
-    die_with_parent()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    logger = rclpy.logging.get_logger(NODE_NAME)
-    node = None
-    code = 0
-    try:
-        node = FoxgloveServer()
-        # Not the events executor of the other nodes: rclpy 7.1.6's has no guard conditions
-        # and fails on subscriptions made while it spins (as the recorder's).
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except ConfigError as error:
-        logger.fatal(f'invalid parameter {error.name}: {error.reason}; the node stops')
-        code = EXIT_CONFIG
-    except RuntimeError as error:
-        logger.fatal(f'cannot start the WebSocket server: {error}')
-        code = EXIT_BIND_ERROR
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(FoxgloveServer, args, executor=single_threaded_executor)
 
 
 if __name__ == '__main__':

@@ -53,14 +53,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ship_los_mpc.contract import CLOCK, EXIT_WRITE_ERROR, MCAP_RECORDER
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.nodes.common import run_node
 from ship_los_mpc.nodes.parameters import NodeParameters
-from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, ClockHistory, \
-    DEFAULT_CAPACITY
+from ship_los_mpc.nodes.reception_clock import ReceptionClock
+from ship_los_mpc.recording.clock_history import clock_ns_from_cdr, DEFAULT_CAPACITY
 from ship_los_mpc.recording.config import RecorderConfig
 from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinition, \
     MessageDefinitionError
@@ -70,9 +69,6 @@ NODE_NAME = MCAP_RECORDER
 #: Topics subscribed best effort whatever the publishers offer (rosbag2 and rclpy's own
 #: time source take /clock best effort).
 BEST_EFFORT_TOPICS = (CLOCK,)
-#: Queue depth of the /clock subscription that maps reception times to sim time: every
-#: sample must survive until the next callback drains the queue, also while backlogged.
-CLOCK_QUEUE_DEPTH = 1000
 
 
 def _duration_ns(duration) -> int:
@@ -168,19 +164,11 @@ class McapRecorder(Node):
         self.writer = McapBagWriter(self.config.output, overwrite=self.config.overwrite,
                                     compression=self.config.compression,
                                     flush_interval=self.config.flush_interval)
-        # A message may wait in its queue (queue_depth deep) while as many /clock samples
-        # arrive, more for topics published several times a step.
-        self._clock_history = ClockHistory(max(DEFAULT_CAPACITY, 10 * self.config.queue_depth))
-        # Read on every message: a cached flag (ros_time_is_active costs microseconds),
-        # updated after each accepted change of use_sim_time.
-        self._sim_time = [self.get_clock().ros_time_is_active]
-        self.add_post_set_parameters_callback(self._on_parameters_set)
         try:
-            # Always subscribed: use_sim_time may be switched on at run time.
-            self._clock_subscription = self.create_subscription(
-                ClockMsg, CLOCK, self._on_clock,
-                QoSProfile(depth=CLOCK_QUEUE_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT),
-                raw=True)
+            # A message may wait in its queue (queue_depth deep) while as many /clock
+            # samples arrive, more for topics published several times a step.
+            self._reception = ReceptionClock(
+                self, max(DEFAULT_CAPACITY, 10 * self.config.queue_depth))
             # Flushing and discovery run on the wall clock: with use_sim_time, a sim-time
             # timer would not fire before the first /clock, nor while the simulation pauses.
             wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -273,58 +261,18 @@ class McapRecorder(Node):
 
     # -- recording ----------------------------------------------------------------------
 
-    def _on_clock(self, data: bytes, info: dict) -> None:
-        """Add one /clock sample (raw CDR and its message info) to the clock history."""
-        try:
-            value = clock_ns_from_cdr(data)
-        except ValueError as error:
-            self._warn_once(('clock',), f'ignoring a malformed /clock message: {error}')
-            return
-        if value < 0:
-            self._warn_once(('clock',), f'ignoring a /clock before the epoch ({value} ns)')
-            return
-        self._clock_history.add(info['received_timestamp'], value)
-
-    def _on_parameters_set(self, parameters) -> None:
-        if any(parameter.name == 'use_sim_time' for parameter in parameters):
-            self._sim_time[0] = self.get_clock().ros_time_is_active
-
-    def _drain_clock(self) -> None:
-        """Take every /clock sample received so far into the clock history."""
-        handle = self._clock_subscription.handle
-        on_clock = self._on_clock
-        with handle:
-            while True:
-                taken = handle.take_message(ClockMsg, True)
-                if taken is None:
-                    return
-                on_clock(*taken)
-
     def _callback_for(self, topic: str):
         writer = self.writer
-        clock = self.get_clock()
-        history = self._clock_history
-        drain_clock = self._drain_clock
-        sim_time = self._sim_time
+        reception = self._reception
         is_clock = topic == CLOCK
         last_sequence = self._last_sequence
         single_publisher = self._single_publisher
         dropped = self._dropped
 
         def record(data: bytes, info: dict) -> None:
-            received = info.get('received_timestamp') if info else None
-            if not received:
-                log_time = clock.now().nanoseconds
-            elif sim_time[0]:
-                # Every /clock received before this message is in the history or still in
-                # the clock subscription's queue, received after the history's latest.
-                if received > history.latest_received:
-                    drain_clock()
-                log_time = history.sim_time_at(received)
-                if is_clock:
-                    log_time = _own_time(data, log_time)
-            else:
-                log_time = received
+            log_time = reception.at(info)
+            if is_clock and reception.sim_time and info and info.get('received_timestamp'):
+                log_time = _own_time(data, log_time)
             # rosbag2 stores the receive time as both log and publish time.
             writer.write(topic, data, log_time)
             sequence = info.get('publication_sequence_number') if info else None

@@ -25,6 +25,7 @@ import { McapIndexedReader, McapStreamReader } from '@mcap/core';
 import { loadDecompressHandlers } from '@mcap/support';
 import { parse } from '@foxglove/rosmsg';
 import { MessageReader } from '@foxglove/rosmsg2-serialization';
+import { plain } from './plain.mjs';
 
 const USAGE = 'usage: decode_mcap.mjs FILE.mcap [--reader indexed|stream] [--dump] ' +
   '[--allow-truncated]';
@@ -49,27 +50,6 @@ function parseArgs(argv) {
     throw new Error(USAGE);
   }
   return args;
-}
-
-// A JSON-safe copy of a decoded value (see the header comment).
-function plain(value) {
-  if (typeof value === 'number') {
-    if (Number.isNaN(value)) return 'NaN';
-    if (!Number.isFinite(value)) return value > 0 ? 'Infinity' : '-Infinity';
-    return value;
-  }
-  if (typeof value === 'bigint') {
-    const asNumber = Number(value);
-    return Number.isSafeInteger(asNumber) ? asNumber : value.toString();
-  }
-  if (ArrayBuffer.isView(value)) return Array.from(value, plain);
-  if (Array.isArray(value)) return value.map(plain);
-  if (value !== null && typeof value === 'object') {
-    const out = {};
-    for (const [key, inner] of Object.entries(value)) out[key] = plain(inner);
-    return out;
-  }
-  return value;
 }
 
 // A few fields per message type, for a human reading the summary.

@@ -29,32 +29,13 @@ import WebSocket from 'ws';
 import wsProtocol from '@foxglove/ws-protocol';
 import { parse } from '@foxglove/rosmsg';
 import { MessageReader, MessageWriter } from '@foxglove/rosmsg2-serialization';
+import { plain } from './plain.mjs';
 
 // The package is CommonJS: its named exports come through the default export.
 const { FoxgloveClient } = wsProtocol;
 
 const SUBPROTOCOL = 'foxglove.sdk.v1';
 const LEGACY_SUBPROTOCOL = 'foxglove.websocket.v1';
-
-function plain(value) {
-  if (typeof value === 'number') {
-    if (Number.isNaN(value)) return 'NaN';
-    if (!Number.isFinite(value)) return value > 0 ? 'Infinity' : '-Infinity';
-    return value;
-  }
-  if (typeof value === 'bigint') {
-    const asNumber = Number(value);
-    return Number.isSafeInteger(asNumber) ? asNumber : value.toString();
-  }
-  if (ArrayBuffer.isView(value)) return Array.from(value, plain);
-  if (Array.isArray(value)) return value.map(plain);
-  if (value !== null && typeof value === 'object') {
-    const out = {};
-    for (const [key, inner] of Object.entries(value)) out[key] = plain(inner);
-    return out;
-  }
-  return value;
-}
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
