@@ -38,7 +38,8 @@ setup(
     ],
     # rclpy and the message packages come from the ROS distribution (or, on a plain
     # Python machine, from requirements-ros.txt); they are not pip requirements here.
-    install_requires=['setuptools', 'numpy', 'scipy', 'osqp', 'mcap', 'PyYAML', 'matplotlib'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'osqp', 'mcap', 'PyYAML', 'matplotlib',
+                      'foxglove-sdk'],
     zip_safe=True,
     maintainer='ship_los_mpc maintainers',
     maintainer_email='maintainers@ship-los-mpc.org',

@@ -23,7 +23,8 @@ import sys
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-EXECUTABLES = ('vessel_simulator', 'los_guidance', 'mpc_controller', 'mcap_recorder')
+EXECUTABLES = ('vessel_simulator', 'los_guidance', 'mpc_controller', 'mcap_recorder',
+               'foxglove_server')
 #: What an ament_python package needs to build; the rest of the checkout (the venv, runs,
 #: build trees) must not end up in the workspace, where colcon would crawl it.
 PACKAGE_FILES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'ship_los_mpc',
@@ -77,3 +78,8 @@ def test_colcon_build_installs_the_executables(tmp_path, ros_domain):
         [sys.executable, '-c', 'import ship_los_mpc; print(ship_los_mpc.__file__)'],
         env=run_env, capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert where.stdout.strip().startswith(str(site))
+    # So does the live view (`ros2 run ship_los_mpc foxglove_server`) for a remote address.
+    check = subprocess.run(
+        [str(lib / 'foxglove_server'), '--ros-args', '-p', 'address:=192.0.2.1'],
+        env=run_env, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert check.returncode == 2, check.stdout + check.stderr
