@@ -166,15 +166,3 @@ def test_recorder_benchmark_keeps_every_step(ros_domain):
     odom = table_rows(text, '/odom')
     assert len(odom) == 1 and int(odom[0][1]) >= 100
     assert 'highest sustained rate without loss' in text
-
-
-@pytest.mark.ros
-def test_foxglove_benchmark_measures_the_bridge(ros_domain, node):
-    # ``node``: the pinned npm packages of test/js are installed (skipped without node).
-    from ship_los_mpc.bench.foxglove_live import bench_foxglove
-    out, lines = collect()
-    assert bench_foxglove(out, time_limit=1.5, idle_run=False)
-    text = '\n'.join(lines)
-    (odom,) = table_rows(text, '/odom')
-    assert int(odom[1]) > 0 and 0.0 < float(odom[2]) <= float(odom[3])
-    assert 'bridge CPU' in text

@@ -50,9 +50,10 @@ from rclpy.serialization import deserialize_message
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, CLOCK, DIAGNOSTICS, \
     FOXGLOVE_SERVER, HARDWARE_ID
 from ship_los_mpc.core.config import ConfigError, iter_items
-from ship_los_mpc.live.bridge import BridgeStats, client_channel_refusal, FOXGLOVE_HINTS, \
-    is_loopback, MESSAGE_ENCODING, parameter_name, ParameterValueError, SCHEMA_ENCODING, \
-    split_parameter_name, SubscriptionBook, to_ros_value, Whitelist
+from ship_los_mpc.live.bridge import BridgeStats, BYTE_ARRAY, client_channel_refusal, \
+    FOXGLOVE_HINTS, is_loopback, MESSAGE_ENCODING, NOT_SET, parameter_name, \
+    ParameterValueError, SCHEMA_ENCODING, split_parameter_name, SubscriptionBook, \
+    to_ros_value, Whitelist
 from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
 from ship_los_mpc.nodes.common import run_node, STREAM_QOS
 from ship_los_mpc.nodes.mcap_recorder import subscription_qos
@@ -80,7 +81,7 @@ def foxglove_parameter(name: str, value) -> Parameter:
         python = list(python)
     elif hasattr(python, 'tolist'):  # array.array of a numeric array parameter
         python = python.tolist()
-    if value.type == 5:  # BYTE_ARRAY: rclpy gives a list of one-byte bytes
+    if value.type == BYTE_ARRAY:  # rclpy gives a list of one-byte bytes
         python = b''.join(python)
     hint = FOXGLOVE_HINTS.get(value.type)
     if hint is None:
@@ -131,7 +132,6 @@ class FoxgloveServer(Node):
         self._single_publisher: dict[str, bool] = {}
         self._warned: set = set()
         self._parameter_clients: dict[str, AsyncParameterClient] = {}
-        self._parameter_types: dict[str, int] = {}
         self._watched_parameters: set[str] = set()
         self._client_channels: dict[tuple[int, int], Optional[tuple]] = {}
         self._status_count = 0
@@ -365,10 +365,9 @@ class FoxgloveServer(Node):
         values = self._wait(client.get_parameters(list(names))).values
         out = []
         for name, value in zip(names, values):
-            if value.type == 0:  # not set: the node has no such parameter
+            if value.type == NOT_SET:  # the node has no such parameter
                 continue
             full = parameter_name(node, name)
-            self._parameter_types[full] = value.type
             out.append(foxglove_parameter(full, value))
         return out
 
