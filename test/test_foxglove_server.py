@@ -159,6 +159,8 @@ class Probe:
 
     def close(self) -> None:
         """Destroy the probe."""
+        if not self._stop.is_set():
+            self.stop_spinning()
         self.harness.close()
 
 
@@ -199,7 +201,7 @@ def live(node, environment):
         odom_before = FOXGLOVE_SERVER in probe.subscribers('/odom')
         protocols = run_client(node, url, 'protocols')
         route = ';'.join(f'{north:g},{east:g}' for north, east in ROUTE)
-        report = run_client(node, url, 'live', '--route', route, '--stall', '4', '--bulk',
+        report = run_client(node, url, 'live', '--route', route, '--stall', '6', '--bulk',
                             BULK_TOPIC, '--topics', ','.join(PUBLISHED_TOPICS))
         # Every client gone: the bridge leaves the DDS topic.
         odom_left = probe.wait_for(lambda: FOXGLOVE_SERVER not in probe.subscribers('/odom'))
