@@ -1,12 +1,26 @@
+# Copyright 2026 ship_los_mpc maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The pure decisions of foxglove_server: whitelists, names, values, accounting, settings."""
 
 import pytest
-from ship_los_mpc.core.config import ConfigError, iter_items
+from ship_los_mpc.core.config import build, ConfigError, iter_items
 from ship_los_mpc.live import bridge
 from ship_los_mpc.live.bridge import BridgeStats, client_channel_refusal, is_loopback, \
     parameter_name, ParameterValueError, split_parameter_name, SubscriptionBook, \
     to_ros_value, Whitelist
-from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
+from ship_los_mpc.live.config import PATTERN_ITEMS, ServerConfig
 
 
 def test_whitelist_patterns_match_whole_names():
@@ -120,7 +134,7 @@ def test_stats_count_sequence_gaps_and_sdk_events():
 
 
 def test_server_defaults_are_the_safe_ones():
-    config = build_server_config({})
+    config = build(ServerConfig, {})
     assert config.address == '127.0.0.1' and config.port == 8765
     assert not config.allow_remote and not config.allow_parameter_set
     assert not config.allow_client_publish
@@ -132,10 +146,10 @@ def test_server_defaults_are_the_safe_ones():
 
 def test_remote_address_needs_allow_remote():
     with pytest.raises(ConfigError, match='allow_remote'):
-        build_server_config({'address': '0.0.0.0'})
-    assert build_server_config({'address': '0.0.0.0', 'allow_remote': True}).address == \
+        build(ServerConfig, {'address': '0.0.0.0'})
+    assert build(ServerConfig, {'address': '0.0.0.0', 'allow_remote': True}).address == \
         '0.0.0.0'
-    assert build_server_config({'address': '::1'}).address == '::1'
+    assert build(ServerConfig, {'address': '::1'}).address == '::1'
 
 
 @pytest.mark.parametrize('values, name', [
@@ -146,5 +160,5 @@ def test_remote_address_needs_allow_remote():
     ({'allow_parameter_set': 'yes'}, 'allow_parameter_set'), ({'portt': 1}, 'portt')])
 def test_bad_settings_are_refused_by_name(values, name):
     with pytest.raises(ConfigError) as error:
-        build_server_config(values)
+        build(ServerConfig, values)
     assert error.value.name == name

@@ -1,21 +1,34 @@
+# Copyright 2026 ship_los_mpc maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Parameters of the Foxglove WebSocket bridge (node ``foxglove_server``).
 
-Defined with :func:`ship_los_mpc.core.config.item` like every other group. The three
-whitelists are arrays of strings (regular expressions), a kind the core framework (arrays of
-numbers only) does not coerce or check, so :func:`build_server_config` validates them here
-and every other item with the core's ``coerce``/``check``. Every item is read-only: the
-server is configured once, at start-up.
+Defined with :func:`ship_los_mpc.core.config.item` like every other group and built with
+its ``build``; the three whitelists are arrays of strings (``tuple[str, ...]``), each a
+regular expression, which :meth:`ServerConfig.validate` compiles. Every item is read-only:
+the server is configured once, at start-up.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import re
-from typing import Any, Mapping
+from typing import Sequence
 
 from ship_los_mpc.contract import absolute, GUIDANCE_WAYPOINTS
-from ship_los_mpc.core.config import check, coerce, ConfigError, item, iter_items
+from ship_los_mpc.core.config import ConfigError, item
 from ship_los_mpc.live.bridge import is_loopback
 
 #: Items whose value is an array of regular expressions.
@@ -33,17 +46,17 @@ class ServerConfig:
                               read_only=True)
     port: int = item(8765, '1', 'TCP port of the WebSocket server (0: any free port)',
                      low=0, high=65535, read_only=True)
-    topic_whitelist: tuple = item(('.*',), '1', 'Regular expressions; a topic is advertised '
-                                  'to clients if its absolute name matches one of them '
-                                  'entirely', read_only=True)
-    param_whitelist: tuple = item(('.*',), '1', 'Regular expressions; a node parameter is '
-                                  'shown to clients if its name (without the node) matches '
-                                  'one of them entirely', read_only=True)
+    topic_whitelist: tuple[str, ...] = item(
+        ('.*',), '1', 'Regular expressions; a topic is advertised to clients if its absolute '
+        'name matches one of them entirely', read_only=True)
+    param_whitelist: tuple[str, ...] = item(
+        ('.*',), '1', 'Regular expressions; a node parameter is shown to clients if its name '
+        '(without the node) matches one of them entirely', read_only=True)
     allow_parameter_set: bool = item(False, '1', 'Let clients set node parameters (otherwise '
                                      'they can only list, get and subscribe)', read_only=True)
     allow_client_publish: bool = item(False, '1', 'Let clients publish to the topics of '
                                       'client_topic_whitelist', read_only=True)
-    client_topic_whitelist: tuple = item(
+    client_topic_whitelist: tuple[str, ...] = item(
         (re.escape(absolute(GUIDANCE_WAYPOINTS)),), '1', 'Regular expressions; topics '
         'clients may publish to when allow_client_publish is true', read_only=True)
     send_queue_size: int = item(1024, '1', 'Messages buffered per client (the SDK drops the '
@@ -69,56 +82,24 @@ class ServerConfig:
                               'allow_remote to true to serve other machines')
 
 
-def check_patterns(name: str, value: Any) -> tuple[str, ...]:
+def check_patterns(name: str, patterns: Sequence[str]) -> None:
     """
-    Return ``value`` as a tuple of regular expressions, or raise ConfigError.
+    Raise ConfigError unless every pattern is a valid regular expression.
 
     Parameters
     ----------
     name : str
         Parameter name for messages.
-    value : Any
-        A sequence of strings, each a valid Python regular expression (may be empty: then
-        nothing matches).
+    patterns : sequence of str
+        Python regular expressions (an empty list is valid: nothing matches).
 
     """
-    if isinstance(value, (str, bytes)) or not hasattr(value, '__iter__'):
-        raise ConfigError(name, f'expected a list of regular expressions, got {value!r}')
-    patterns = tuple(value)
     for pattern in patterns:
-        if not isinstance(pattern, str):
-            raise ConfigError(name, f'{pattern!r} is not a string')
         try:
             re.compile(pattern)
         except re.error as error:
             raise ConfigError(name, f'{pattern!r} is not a regular expression: '
                               f'{error}') from None
-    return patterns
 
 
-def build_server_config(values: Mapping[str, Any]) -> ServerConfig:
-    """
-    Build a validated :class:`ServerConfig` from ``{item: value}``.
-
-    Missing items take their defaults; unknown names raise ConfigError.
-    """
-    known = {name: (kind, spec) for name, kind, _, spec in iter_items(ServerConfig)}
-    for key in values:
-        if key not in known:
-            raise ConfigError(key, 'unknown parameter')
-    kwargs = {}
-    for name, (kind, spec) in known.items():
-        if name not in values:
-            continue
-        if name in PATTERN_ITEMS:
-            kwargs[name] = check_patterns(name, values[name])
-            continue
-        value = coerce(name, kind, values[name])
-        check(name, kind, value, spec)
-        kwargs[name] = value
-    config = ServerConfig(**kwargs)
-    config.validate()
-    return config
-
-
-__all__ = ['PATTERN_ITEMS', 'ServerConfig', 'build_server_config', 'check_patterns']
+__all__ = ['PATTERN_ITEMS', 'ServerConfig', 'check_patterns']

@@ -1,3 +1,17 @@
+# Copyright 2026 ship_los_mpc maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 Serve the running graph to Foxglove over WebSocket (node ``foxglove_server``).
 
@@ -36,10 +50,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import foxglove
 from foxglove import Channel, Parameter, ParameterType, Schema
 from foxglove.websocket import Capability, StatusLevel
-from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent
+from rcl_interfaces.msg import ParameterEvent
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter, parameter_value_to_python
@@ -49,16 +62,15 @@ from rclpy.serialization import deserialize_message
 
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, CLOCK, DIAGNOSTICS, \
     FOXGLOVE_SERVER, HARDWARE_ID
-from ship_los_mpc.core.config import ConfigError, iter_items
+from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.live.bridge import BridgeStats, BYTE_ARRAY, client_channel_refusal, \
     FOXGLOVE_HINTS, is_loopback, MESSAGE_ENCODING, NOT_SET, parameter_name, \
     ParameterValueError, SCHEMA_ENCODING, split_parameter_name, SubscriptionBook, \
     to_ros_value, Whitelist
-from ship_los_mpc.live.config import build_server_config, PATTERN_ITEMS, ServerConfig
+from ship_los_mpc.live.config import ServerConfig
 from ship_los_mpc.nodes.common import run_node, STREAM_QOS
 from ship_los_mpc.nodes.mcap_recorder import subscription_qos
-from ship_los_mpc.nodes.parameters import descriptor_for, from_parameter_value, \
-    to_parameter_value
+from ship_los_mpc.nodes.parameters import NodeParameters
 from ship_los_mpc.nodes.reception_clock import ReceptionClock
 from ship_los_mpc.recording.msgdefs import get_message_definition, MessageDefinitionError
 
@@ -116,10 +128,14 @@ class FoxgloveServer(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        self.config = self._declare_parameters()
-        config = self.config
+        try:
+            self._config_parameters = NodeParameters(self, (ServerConfig,))
+        except ConfigError:
+            self.destroy_node()
+            raise
+        self.config = config = self._config_parameters.get(ServerConfig)
         self._topics = Whitelist(config.topic_whitelist)
-        self._params = Whitelist(config.param_whitelist)
+        self._param_names = Whitelist(config.param_whitelist)
         self._client_topics = Whitelist(config.client_topic_whitelist)
         self.stats = BridgeStats()
         # SDK callbacks run on the SDK's threads; the executor thread applies what they
@@ -160,7 +176,7 @@ class FoxgloveServer(Node):
                 supported_encodings=[MESSAGE_ENCODING], context=self._fox_context,
                 message_backlog_size=config.send_queue_size)
         except RuntimeError as error:  # foxglove-sdk's FoxgloveError
-            sdk_logger.removeHandler(self._sdk_log)
+            self.destroy_node()
             raise ConfigError('port' if 'in use' in str(error) else 'address',
                               f'cannot serve on {config.address}:{config.port}: '
                               f'{error}') from None
@@ -188,29 +204,13 @@ class FoxgloveServer(Node):
         host = 'localhost' if host in ('127.0.0.1', 'localhost') else host
         return f'ws://{host}:{self.server.port}'
 
-    def _declare_parameters(self) -> ServerConfig:
-        values = {}
-        for name, kind, default, spec in iter_items(ServerConfig):
-            try:
-                if name in PATTERN_ITEMS:
-                    descriptor = ParameterDescriptor(
-                        name=name, description=f'{spec.description} [{spec.unit}]',
-                        additional_constraints='regular expressions, each matching the '
-                        'whole name', read_only=spec.read_only)
-                    parameter = self.declare_parameter(name, list(default), descriptor)
-                else:
-                    parameter = self.declare_parameter(
-                        name, to_parameter_value(kind, default),
-                        descriptor_for(name, kind, spec))
-            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
-                raise ConfigError(name, str(error)) from None
-            values[name] = from_parameter_value(parameter.value)
-        return build_server_config(values)
-
     def destroy_node(self) -> None:
         """Stop the WebSocket server (clients are disconnected), then destroy the node."""
-        self.server.stop()
-        logging.getLogger('foxglove').removeHandler(self._sdk_log)
+        server = getattr(self, 'server', None)
+        if server is not None:
+            server.stop()
+        if hasattr(self, '_sdk_log'):
+            logging.getLogger('foxglove').removeHandler(self._sdk_log)
         super().destroy_node()
 
     # -- topics -----------------------------------------------------------------------------
@@ -359,7 +359,7 @@ class FoxgloveServer(Node):
             return []
         if names is None:
             names = self._wait(client.list_parameters()).result.names
-        names = [n for n in names if self._params.allows(n)]
+        names = [n for n in names if self._param_names.allows(n)]
         if not names:
             return []
         values = self._wait(client.get_parameters(list(names))).values
@@ -432,7 +432,7 @@ class FoxgloveServer(Node):
             return
         allowed = []
         for full, name, value in requested:
-            if self._params.allows(name):
+            if self._param_names.allows(name):
                 allowed.append((full, name, value))
             else:
                 self._count('parameter_refusals', 1)

@@ -56,9 +56,9 @@ from ship_los_mpc.contract import EXIT_CONFIG, EXIT_GRAPH_FAILURE, EXIT_INCOMPLE
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.run_log import log_arrays, LogRow
 from ship_los_mpc.core.scenario import limit_in_force, load_scenario, Scenario, write_log_csv
+from ship_los_mpc.live.config import ServerConfig
 from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, \
     odometry_values, rudder_angle, statuses
-from ship_los_mpc.live.config import ServerConfig
 
 
 @contextlib.contextmanager
