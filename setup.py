@@ -40,7 +40,8 @@ setup(
     # rclpy and the message packages come from the ROS distribution (or, on a plain
     # Python machine, from requirements-ros.txt); they are not pip requirements here.
     install_requires=['setuptools', 'numpy', 'scipy', 'osqp', 'mcap', 'PyYAML', 'matplotlib',
-                      'dask[distributed]', 'pyarrow', 'optuna', 'rich'],
+                      'dask[distributed]', 'pyarrow', 'optuna', 'rich',
+                      'foxglove-sdk'],
     zip_safe=True,
     maintainer='ship_los_mpc maintainers',
     maintainer_email='maintainers@ship-los-mpc.org',
@@ -54,6 +55,7 @@ setup(
             'mpc_controller = ship_los_mpc.nodes.mpc_controller:main',
             'mcap_recorder = ship_los_mpc.nodes.mcap_recorder:main',
             'state_estimator = ship_los_mpc.nodes.state_estimator:main',
+            'foxglove_server = ship_los_mpc.nodes.foxglove_server:main',
             'ship-los-mpc = ship_los_mpc.tools.cli:main',
         ],
     },

@@ -41,6 +41,8 @@ MPC_CONTROLLER = 'mpc_controller'
 MCAP_RECORDER = 'mcap_recorder'
 #: Optional odometry Kalman filter (started when ``state_estimator.enabled``).
 STATE_ESTIMATOR = 'state_estimator'
+#: The live view: WebSocket bridge to Foxglove (not foxglove_bridge, the C++ package).
+FOXGLOVE_SERVER = 'foxglove_server'
 #: The nodes of a path-following graph, in start order; the simulator starts last.
 CORE_NODES = (LOS_GUIDANCE, MPC_CONTROLLER, VESSEL_SIMULATOR)
 
@@ -111,6 +113,8 @@ HARDWARE_ID = 'ship_los_mpc'
 GUIDANCE_STATUS = 'los_guidance: route'
 #: Status of the controller (one per odometry message it answers).
 CONTROLLER_STATUS = 'mpc_controller: control'
+#: Status of the Foxglove bridge (every ``diagnostics_period`` s of wall-clock time).
+BRIDGE_STATUS = 'foxglove_server: bridge'
 
 
 class GuidanceKey:
@@ -157,6 +161,23 @@ class ControllerKey:
     #: Offset-free disturbance estimate: sway (m/s^2) and yaw (rad/s^2), body FRD.
     DISTURBANCE_SWAY = 'disturbance_sway'
     DISTURBANCE_YAW = 'disturbance_yaw'
+
+
+class BridgeKey:
+    """Keys of the Foxglove bridge's status (values are text: decimal counts, names)."""
+
+    CLIENTS = 'clients'
+    CHANNELS = 'channels'
+    SUBSCRIBED_TOPICS = 'subscribed_topics'
+    FORWARDED = 'forwarded'
+    DDS_LOST = 'dds_lost'
+    CLIENT_QUEUE_FULL = 'client_queue_full'
+    INVALID_CLIENT_MESSAGES = 'invalid_client_messages'
+    REFUSED_CLIENT_MESSAGES = 'refused_client_messages'
+    CLIENT_PUBLISHED = 'client_published'
+    PARAMETER_REFUSALS = 'parameter_refusals'
+    #: Prefix of the per-topic ``dds_lost`` keys (``dds_lost /odom``).
+    DDS_LOST_TOPIC = 'dds_lost '
 
 
 def diagnostic_bool(value: bool) -> str:

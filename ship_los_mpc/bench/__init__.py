@@ -38,6 +38,8 @@ size       cost against size: guidance step on routes of 4 .. 100,000 waypoints,
            recorder's bytes and memory over a simulated hour (:mod:`.size`)
 sweep      the study engine: runs per second on Dask (1 and 2 workers) against a plain
            loop over the same runs (:mod:`.sweep`)
+foxglove   the live bridge at 100 Hz odometry: DDS reception to client, p50/p99; its CPU
+           (:mod:`.foxglove_live`)
 =========  ===============================================================================
 """
 
@@ -60,6 +62,7 @@ BENCHMARKS = {
     'size': ('ship_los_mpc.bench.size', 'bench_size'),
     'startup': ('ship_los_mpc.bench.startup', 'bench_startup'),
     'sweep': ('ship_los_mpc.bench.sweep', 'bench_sweep'),
+    'foxglove': ('ship_los_mpc.bench.foxglove_live', 'bench_foxglove'),
 }
 
 

@@ -56,6 +56,7 @@ from ship_los_mpc.contract import EXIT_CONFIG, EXIT_GRAPH_FAILURE, EXIT_INCOMPLE
 from ship_los_mpc.core.config import ConfigError
 from ship_los_mpc.core.run_log import log_arrays, LogRow
 from ship_los_mpc.core.scenario import limit_in_force, load_scenario, Scenario, write_log_csv
+from ship_los_mpc.live.config import ServerConfig
 from ship_los_mpc.recording.messages import ControllerStatus, GuidanceStatus, \
     odometry_values, rudder_angle, statuses
 
@@ -173,6 +174,31 @@ def recorder_node(output: Path) -> NodeSpec:
                     odom_subscriber=True,
                     ready_topics=(c.RUDDER_COMMAND, c.ACTIVE_SEGMENT, c.LOS_POINT,
                                   c.PREDICTED_PATH, c.DIAGNOSTICS))
+
+
+def foxglove_node(port: Optional[int] = None,
+                  parameters: Optional[Mapping[str, Any]] = None) -> NodeSpec:
+    """
+    Return the spec of the Foxglove WebSocket bridge (``foxglove_server``, the live view).
+
+    Parameters
+    ----------
+    port : int, optional
+        TCP port on 127.0.0.1 (the node's ``port``; default its default, 8765).
+    parameters : mapping, optional
+        Further overrides of the node's parameters (``allow_parameter_set``, ...).
+
+    """
+    if port is None:
+        port = ServerConfig().port
+    # Ready once the server listens: the node subscribes to /parameter_events after that.
+    return NodeSpec(c.FOXGLOVE_SERVER, parameters={'port': int(port), **(parameters or {})},
+                    ready_topics=('/parameter_events',))
+
+
+def live_view_url(spec: NodeSpec) -> str:
+    """Return the address a user opens in Foxglove for a ``foxglove_server`` spec."""
+    return f'ws://localhost:{spec.parameters.get("port", ServerConfig().port)}'
 
 
 def discovery_environment(directory: Path,
@@ -780,6 +806,10 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
         monitor.spin_once(POLL_PERIOD)
     processes.start(simulator, params_file, namespace)
     log(f'{scenario.name}: graph started ({", ".join(sorted(expected | {simulator.name}))})')
+    for spec in nodes:
+        if spec.name == c.FOXGLOVE_SERVER:
+            log(f'live view: open {live_view_url(spec)} in Foxglove (Open connection, '
+                'Foxglove WebSocket)')
     monitor.last_progress = time.monotonic()
 
     final_seen_at = None

@@ -85,8 +85,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ship_los_mpc.core.scenario import load_scenario
     from ship_los_mpc.runner.graph import normalise_namespace, run_graph
     load_scenario(args.params_file)  # fail before starting processes on a bad file
+    extra = []
+    if args.foxglove:
+        from ship_los_mpc.runner.graph import foxglove_node
+        extra.append(foxglove_node(args.foxglove_port))
     return run_graph(args.params_file, args.out, realtime=args.realtime,
-                     record=not args.no_record,
+                     record=not args.no_record, extra_nodes=extra,
                      namespace=normalise_namespace(args.namespace))
 
 
@@ -163,11 +167,12 @@ def parameter_table() -> str:
     from ship_los_mpc.core.config import iter_items
     from ship_los_mpc.core.settings import (ControllerConfig, EstimatorConfig, GuidanceConfig,
                                             SharedConfig, SimulatorConfig)
+    from ship_los_mpc.live.config import ServerConfig
     from ship_los_mpc.recording.config import RecorderConfig
     groups = (('/** (shared: vessel_simulator, mpc_controller)', SharedConfig),
               ('vessel_simulator', SimulatorConfig), ('los_guidance', GuidanceConfig),
               ('mpc_controller', ControllerConfig), ('state_estimator', EstimatorConfig),
-              ('mcap_recorder', RecorderConfig))
+              ('mcap_recorder', RecorderConfig), ('foxglove_server', ServerConfig))
     lines = []
     for section, group in groups:
         lines += [f'**{section}**', '', '| parameter | default | unit | range | live | meaning |',
@@ -238,6 +243,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--namespace', default='', metavar='NS',
                    help='run the graph in ROS namespace NS (e.g. /v1), /clock remapped into '
                    'it, so several graphs share one ROS domain')
+    p.add_argument('--foxglove', action='store_true',
+                   help='also start foxglove_server, the live view (ws://localhost:8765)')
+    p.add_argument('--foxglove-port', type=int, metavar='PORT',
+                   help='port of foxglove_server (default 8765)')
     p.set_defaults(func=cmd_run)
     p = sub.add_parser('soak', help=cmd_soak.__doc__)
     p.add_argument('params_file', nargs='?', default=None,
