@@ -1,12 +1,13 @@
 # The two commands of the README: `make demo` (the paper scenario) and `make test`.
-# Both create the Python environment in .venv when it is missing.
+# Both create the Python environment in .venv when it is missing. `make colcon-test` runs the
+# suite as `colcon test` does on a ROS installation (its own environment in .venv-ros).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= runs/demo
 
-.PHONY: venv demo paper test test-core-py312 bench clean
+.PHONY: venv demo paper test test-core-py312 colcon-test bench clean
 
 # Tests of the pure core (no ROS), for the Python 3.12 check (Jazzy's Python on Ubuntu 24.04;
 # the ROS wheels on PyPI exist for 3.11 only).
@@ -21,7 +22,7 @@ VENV312 ?= .venv-py312
 venv: $(STAMP)
 
 $(STAMP): requirements.txt requirements-ros.txt requirements-test.txt requirements-core-test.txt \
-		setup.py
+		requirements-test-declared.txt setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements.txt -r requirements-ros.txt \
@@ -46,11 +47,38 @@ test-core-py312:
 	$(VENV312)/bin/python -m pip install --quiet --no-deps -e .
 	$(VENV312)/bin/python -m pytest $(CORE_TESTS)
 
+# The ROS installation path: the Jazzy wheels stand in for /opt/ros/jazzy (no ROS apt
+# repository here), AMENT_PREFIX_PATH for its setup.bash; besides them only requirements.txt
+# and the pip stand-ins of package.xml's test_depend keys. Rebuilt from scratch when those
+# files change, so nothing else is present. The workspace's src/ship_los_mpc is this checkout.
+ROS_VENV ?= .venv-ros
+ROS_STAMP := $(ROS_VENV)/.installed
+COLCON_WS ?= .colcon-ws
+
+$(ROS_STAMP): requirements.txt requirements-ros.txt requirements-test-declared.txt
+	rm -rf $(ROS_VENV)
+	$(PYTHON) -m venv $(ROS_VENV)
+	$(ROS_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(ROS_VENV)/bin/python -m pip install --quiet -r requirements.txt -r requirements-ros.txt \
+		-r requirements-test-declared.txt
+	touch $(ROS_STAMP)
+
+# colcon build, colcon test, colcon test-result --verbose; fails when a test fails or errors.
+colcon-test: $(ROS_STAMP)
+	rm -rf $(COLCON_WS)
+	mkdir -p $(COLCON_WS)/src
+	ln -s $(CURDIR) $(COLCON_WS)/src/ship_los_mpc
+	cd $(COLCON_WS) && unset PYTHONPATH && export PATH="$(abspath $(ROS_VENV))/bin:$$PATH" \
+		AMENT_PREFIX_PATH="$(abspath $(ROS_VENV))" && \
+	colcon build && \
+	{ colcon test --event-handlers console_cohesion+ --return-code-on-test-failure; rc=$$?; \
+	  colcon test-result --verbose || rc=1; exit $$rc; }
+
 bench: $(STAMP)
 	$(BIN)/ship-los-mpc bench
 
 clean:
-	rm -rf $(VENV) $(VENV312) build install log runs *.egg-info
+	rm -rf $(VENV) $(VENV312) $(ROS_VENV) $(COLCON_WS) build install log runs *.egg-info
 
 print-python312:
 	@echo $(PYTHON312)

@@ -30,10 +30,25 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 
+  <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
+  <!-- test/test_mypy.py type-checks the core. -->
+  <test_depend>python3-mypy</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <!-- test/test_colcon.py builds the package in a fresh workspace. -->
+  <test_depend>python3-colcon-common-extensions</test_depend>
+  <!-- test/test_foxglove_decode.py: Node.js >= 20 runs Foxglove's npm decoders (installed
+       from test/js/package-lock.json by the test); with an older node the test skips. -->
+  <test_depend>nodejs</test_depend>
+  <test_depend>npm</test_depend>
+  <!-- Not declared: test dependencies without a system-package rosdep key, pinned in
+       requirements-test.txt; the tests that need them skip without them. daqp has no key;
+       cvxpy, quadprog, rosbags and mcap-ros2-support have pip-installer keys only
+       (python3-cvxpy-pip, quadprog-pip, python3-rosbags-pip, mcap-ros2-support), and a
+       package that depends on pip keys cannot be released into a ROS distribution. -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -33,6 +33,13 @@ MAP_FRAME = 'map'
 #: Body frame of the twist and the rudder joint (FLU).
 BASE_FRAME = 'base_link'
 
+# Package and executables ----------------------------------------------------------------
+
+#: The ROS package (``ros2 run ship_los_mpc <executable>``, the ament index entry).
+PACKAGE = 'ship_los_mpc'
+#: The command-line front end's executable.
+CLI_EXECUTABLE = 'ship-los-mpc'
+
 # Node names (also the executables) ------------------------------------------------------
 
 VESSEL_SIMULATOR = 'vessel_simulator'

@@ -19,8 +19,14 @@ Shared fixtures: an isolated ROS domain per test and an in-process rclpy harness
 the xdist worker so parallel runs do not meet) with localhost-only discovery and a private
 ROS log folder; child processes started by the test inherit it. ``ros`` adds an rclpy
 context in that domain with an executor and a probe node to publish and collect messages.
+
+Two helpers keep the suite independent of how the package is installed (pip into a venv, or
+colcon into an install space on a ROS installation): :func:`installed_command` starts the
+package's executables where they are installed, and :func:`needs` skips the tests that need
+a test dependency without a rosdep key (pip only, see :data:`PIP_ONLY`) when it is missing.
 """
 
+import importlib.util
 import itertools
 import os
 from pathlib import Path
@@ -35,6 +41,41 @@ _WORKER_INDEX = int(''.join(c for c in _WORKER if c.isdigit()) or 0)
 # test_recorder_node.py uses 1 + (pid + 37) % 100 for its module: start elsewhere.
 _DOMAINS = itertools.count((os.getpid() * 7 + 53 * _WORKER_INDEX + 11) % 100)
 _RECORDER_DOMAIN = 1 + (os.getpid() + 37) % 100
+
+
+#: Test dependencies without a Debian/Ubuntu rosdep key (import name: pip distribution).
+#: package.xml cannot declare them, so a ROS installation may lack them: the tests that
+#: need them are marked ``@needs(...)`` and import them inside the test, never at module
+#: level (test_dependencies.py checks that). requirements-test.txt pins them.
+PIP_ONLY = {
+    'cvxpy': 'cvxpy',
+    'daqp': 'daqp',
+    'quadprog': 'quadprog',
+    'rosbags': 'rosbags',
+    'mcap_ros2': 'mcap-ros2-support',
+}
+
+
+def needs(*modules: str) -> pytest.MarkDecorator:
+    """Skip the test, with the reason, when a pip-only test dependency is not installed."""
+    unknown = set(modules) - set(PIP_ONLY)
+    assert not unknown, f'not in PIP_ONLY: {sorted(unknown)}'
+    missing = [PIP_ONLY[m] for m in modules if importlib.util.find_spec(m) is None]
+    return pytest.mark.skipif(bool(missing), reason=(
+        f'needs {", ".join(missing)} (pip only, no rosdep key: '
+        'pip install -r requirements-test.txt)'))
+
+
+def installed_command(name: str) -> list[str]:
+    """
+    Return the command that starts executable ``name`` of the package, where installed.
+
+    The install space of colcon (``lib/ship_los_mpc`` under the package's ament prefix,
+    where ``ros2 run`` looks) or the venv's ``bin`` (pip), else ``python -m``; the same
+    lookup as the graph runner's.
+    """
+    from ship_los_mpc.runner.graph import executable_command
+    return executable_command(name)
 
 
 def next_domain() -> int:

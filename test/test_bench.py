@@ -16,11 +16,13 @@
 Smoke tests of ``ship-los-mpc bench``: each benchmark at tiny sizes prints its figures.
 
 No wall-clock assertions: the figures are printed, not tested; what is tested is that the
-benchmarks run, print their tables and that their contenders agree.
+benchmarks run, print their tables and that their contenders agree. The contenders' solvers
+(cvxpy, daqp, quadprog) are pip-only: the tests that run them skip without them.
 """
 
 import re
 
+from conftest import needs
 import numpy as np
 import pytest
 
@@ -57,6 +59,7 @@ def test_stats_and_table():
     assert text.splitlines() == ['| a | b |', '|---|---|', '| x | 0.1235 |', '| y | n/a |']
 
 
+@needs('cvxpy', 'daqp', 'quadprog')
 def test_mpc_benchmark_prints_every_contender_and_they_agree():
     out, lines = collect()
     assert bench_mpc(out, limit=6, repeats=1)
@@ -73,6 +76,7 @@ def test_mpc_benchmark_prints_every_contender_and_they_agree():
     assert text.count('agree within 0.0001: yes') == 2
 
 
+@needs('daqp')
 def test_contender_disagreement_is_reported():
     # A contender that plans the opposite rudder must be caught by the agreement check.
     study = load_study('los', limit=4)
@@ -83,6 +87,7 @@ def test_contender_disagreement_is_reported():
     assert other.deviation(base) > AGREEMENT
 
 
+@needs('daqp')
 def test_horizon_benchmark_covers_each_horizon():
     out, lines = collect()
     assert bench_horizon(out, horizons=(3, 12), limit=5)

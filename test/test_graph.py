@@ -229,10 +229,24 @@ def test_time_limit_stamp_repeats_the_simulators_sum():
     assert time_limit_stamp(0.5, 0.0) == 0
 
 
+def ros2_run_folder() -> Path | None:
+    """Return where ``ros2 run ship_los_mpc`` looks: ``lib/<package>`` of its ament prefix."""
+    from ament_index_python.packages import get_package_prefix
+    try:
+        return Path(get_package_prefix('ship_los_mpc')) / 'lib' / 'ship_los_mpc'
+    except (LookupError, OSError):
+        return None
+
+
 def test_node_commands_use_the_executables_ros2_run_starts():
     spec = graph.NodeSpec('mpc_controller', parameters={'mode': 'pid', 'flag': True})
     command = graph.node_command(spec, 'scenario.yaml')
-    assert command[0] == str(Path(sys.executable).parent / 'mpc_controller')
+    # Installed by colcon (or a ROS package): where ros2 run looks; by pip: the venv's bin.
+    folder = ros2_run_folder()
+    if folder is None or not (folder / 'mpc_controller').is_file():
+        folder = Path(sys.executable).parent
+    assert command[0] == str(folder / 'mpc_controller')
+    assert os.access(command[0], os.X_OK)
     # Scoped to the node, so they win over the file's section of the node.
     assert command[1:] == ['--ros-args', '--params-file', 'scenario.yaml',
                            '-p', 'mpc_controller:use_sim_time:=true',
@@ -241,6 +255,31 @@ def test_node_commands_use_the_executables_ros2_run_starts():
     assert not any('use_sim_time' in argument for argument in simulator)
     assert graph.executable_command('no_such_node') == [
         sys.executable, '-m', 'ship_los_mpc.nodes.no_such_node']
+
+
+def test_executables_are_found_in_an_install_space(tmp_path, monkeypatch):
+    # A colcon install space: the package in the ament index, its scripts in lib/<package>.
+    prefix = tmp_path / 'install' / 'ship_los_mpc'
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'ship_los_mpc'
+    marker.parent.mkdir(parents=True)
+    marker.write_text('')
+    lib = prefix / 'lib' / 'ship_los_mpc'
+    lib.mkdir(parents=True)
+    for name in ('mpc_controller', 'ship-los-mpc'):
+        (lib / name).write_text('#!/bin/sh\n')
+        (lib / name).chmod(0o755)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', f'{prefix}{os.pathsep}{sys.prefix}')
+    assert graph.executable_command('mpc_controller') == [str(lib / 'mpc_controller')]
+    assert graph.executable_command('ship-los-mpc') == [str(lib / 'ship-los-mpc')]
+    # Not installed there: the venv's console script, else the module.
+    assert graph.executable_command('no_such_node') == [
+        sys.executable, '-m', 'ship_los_mpc.nodes.no_such_node']
+    (lib / 'mpc_controller').chmod(0o644)
+    assert graph.executable_command('mpc_controller')[0] != str(lib / 'mpc_controller')
+    monkeypatch.delenv('AMENT_PREFIX_PATH')
+    cli = graph.executable_command('ship-los-mpc')
+    assert cli in ([str(Path(sys.executable).parent / 'ship-los-mpc')],
+                   [sys.executable, '-m', 'ship_los_mpc.tools.cli'])
 
 
 class _Recorder:

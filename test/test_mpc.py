@@ -17,7 +17,7 @@
 from dataclasses import replace
 import math
 
-import cvxpy as cp
+from conftest import needs
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
@@ -259,6 +259,7 @@ def test_prediction_model_reference_and_drift():
 
 def reference_plan(model, config, inp, l_prev):
     """Solve eqs. 9, 11-12, 16-17 as written, with cvxpy and Clarabel."""
+    import cvxpy as cp
     n_steps = config.horizon
     has_l = config.mode == 'variable_los'
     psi_los = 0.0 if config.mode == 'non_los' else inp.psi_los_bar
@@ -305,6 +306,7 @@ def reference_plan(model, config, inp, l_prev):
     return u.value, (float(lb.value) if has_l else 0.0), x.value
 
 
+@needs('cvxpy')
 @pytest.mark.parametrize('mode', ['los', 'non_los', 'variable_los'])
 @pytest.mark.parametrize('linearisation, discretisation', [
     ('paper', 'euler'), ('affine', 'zoh'), ('affine', 'euler'), ('paper', 'zoh')])

@@ -25,6 +25,7 @@ import os
 import subprocess
 
 from builtin_interfaces.msg import Time as TimeMsg
+from conftest import installed_command
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -533,7 +534,7 @@ def test_bad_parameter_file_stops_the_executable_with_code_2(ros_domain, tmp_pat
     params = write_params(tmp_path / 'bad.yaml', **{
         {'mpc_controller': 'controller', 'los_guidance': 'guidance',
          'vessel_simulator': 'simulator'}[section]: values})
-    result = subprocess.run(executable_command(executable) + ros_args(params),
+    result = subprocess.run(installed_command(executable) + ros_args(params),
                             capture_output=True, text=True, timeout=60, env=dict(os.environ))
     output = result.stdout + result.stderr
     assert result.returncode == 2, output

@@ -18,8 +18,8 @@ import subprocess
 import sys
 import time
 
+from conftest import installed_command
 import pytest
-from ship_los_mpc.runner.graph import executable_command
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -36,7 +36,7 @@ def controller_process(ros_domain, tmp_path):
     params.write_text(yaml.safe_dump({
         '/**': {'ros__parameters': {'vessel_model': 'osv_1to50', 'control_period': 0.5}},
         'mpc_controller': {'ros__parameters': {'mode': 'los', 'horizon': 10}}}))
-    process = subprocess.Popen(executable_command('mpc_controller') + [
+    process = subprocess.Popen(installed_command('mpc_controller') + [
         '--ros-args', '--params-file', str(params), '-p', 'use_sim_time:=true'],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 20.0

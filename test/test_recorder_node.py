@@ -19,7 +19,8 @@ Each recorder runs as ``python -m ship_los_mpc.nodes.mcap_recorder`` in an isola
 domain (derived from the pid, localhost discovery only). What it wrote is read back by
 two readers that share no code with the package: rosbags' AnyReader on the bare file and
 mcap's indexed reader with the mcap_ros2 decoder; the killed recordings by the package's
-sequential reader.
+sequential reader. rosbags and mcap_ros2 are pip-only test dependencies: the test that
+reads with them skips without them.
 """
 
 import os
@@ -32,10 +33,10 @@ import threading
 import time
 
 from builtin_interfaces.msg import Time as TimeMsg
+from conftest import needs
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry, Path as PathMsg
 import numpy as np
 import pytest
@@ -46,7 +47,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
-from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from ship_los_mpc.nodes.mcap_recorder import McapRecorder
@@ -220,7 +220,10 @@ def test_sigterm_finishes_an_indexed_file(sim_recording):
     assert counts == expected, log
 
 
+@needs('mcap_ros2', 'rosbags')
 def test_every_type_decodes_with_two_independent_readers(sim_recording):
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
     output, _, log, sent = sim_recording
     decoded = {}
     with open(output, 'rb') as stream:

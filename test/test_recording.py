@@ -18,7 +18,8 @@ MCAP writer, message definitions and reader, without ROS (no rclpy, no DDS).
 Messages are encoded from plain dicts with mcap_ros2's encoder built from the schema the
 writer stores, so the tests also prove the stored definitions are parseable; they are
 read back by three readers: mcap's indexed reader with the mcap_ros2 decoder, rosbags'
-AnyReader on the bare file, and the package's sequential reader.
+AnyReader on the bare file, and the package's sequential reader. mcap_ros2 and rosbags are
+pip-only test dependencies: the tests that need them skip without them.
 """
 
 import errno
@@ -29,13 +30,10 @@ import shutil
 import sys
 import time
 
+from conftest import needs
 from hypothesis import given, HealthCheck, settings, strategies as st
 from mcap.reader import make_reader
-from mcap_ros2._dynamic import serialize_dynamic
-from mcap_ros2.decoder import DecoderFactory
 import pytest
-from rosbags.highlevel import AnyReader
-from rosbags.rosbag2.metadata import parse_qos
 
 from ship_los_mpc.contract import GRAPH_TOPICS
 from ship_los_mpc.core.config import build, ConfigError
@@ -48,11 +46,21 @@ from ship_los_mpc.recording.writer import dump_yaml, McapBagWriter, OutputExists
     qos_profiles_yaml, QosProfile, RecordingError, RecordingWriteError
 import yaml
 
-SHARE = Path(sys.prefix) / 'share'
+#: Where the PyPI wheels install the share folders of the ROS packages (a venv's prefix).
+WHEELS_SHARE = Path(sys.prefix) / 'share'
+
+
+def share(package: str) -> Path:
+    """Return a ROS package's share folder: ament index, else the wheels' (plain venv)."""
+    from ament_index_python.packages import get_package_share_directory
+    try:
+        return Path(get_package_share_directory(package))
+    except (LookupError, OSError):
+        return WHEELS_SHARE / package
 
 
 def msg_text(package: str, name: str) -> str:
-    return (SHARE / package / 'msg' / f'{name}.msg').read_text()
+    return (share(package) / 'msg' / f'{name}.msg').read_text()
 
 
 def sections(text: str) -> list[tuple[str, str]]:
@@ -67,6 +75,7 @@ def sections(text: str) -> list[tuple[str, str]]:
 
 
 def encode(type_name: str, value: dict) -> bytes:
+    from mcap_ros2._dynamic import serialize_dynamic
     definition = get_message_definition(type_name)
     return serialize_dynamic(definition.type_name, definition.text)[definition.type_name](value)
 
@@ -101,7 +110,7 @@ def test_every_dependency_appears_once():
 def test_type_hash_is_the_installed_json_hash():
     for package, name in (('nav_msgs', 'Odometry'), ('std_msgs', 'Float64'),
                           ('rosgraph_msgs', 'Clock'), ('sensor_msgs', 'JointState')):
-        document = json.loads((SHARE / package / 'msg' / f'{name}.json').read_text())
+        document = json.loads((share(package) / 'msg' / f'{name}.json').read_text())
         expected = [h['hash_string'] for h in document['type_hashes']
                     if h['type_name'] == f'{package}/msg/{name}']
         definition = get_message_definition(f'{package}/msg/{name}')
@@ -118,6 +127,9 @@ def test_unknown_types_are_refused():
         get_message_definition('not a type')
 
 
+@pytest.mark.skipif(not (WHEELS_SHARE / 'nav_msgs').is_dir(),
+                    reason='the ROS packages are not installed in the Python prefix (the '
+                    'fallback for the PyPI wheels in a plain venv is not used here)')
 def test_share_directories_are_found_without_ament_prefix_path(monkeypatch):
     for value in (None, '/nonexistent/prefix'):
         if value is None:
@@ -125,13 +137,15 @@ def test_share_directories_are_found_without_ament_prefix_path(monkeypatch):
         else:
             monkeypatch.setenv('AMENT_PREFIX_PATH', value)
         msgdefs.find_share_directory.cache_clear()
-        assert msgdefs.find_share_directory('nav_msgs') == SHARE / 'nav_msgs'
+        assert msgdefs.find_share_directory('nav_msgs') == WHEELS_SHARE / 'nav_msgs'
     msgdefs.find_share_directory.cache_clear()
 
 
 # --- YAML as rosbag2 writes it ----------------------------------------------------------------
 
+@needs('rosbags')
 def test_offered_qos_yaml_is_rosbag2_v9_text():
+    from rosbags.rosbag2.metadata import parse_qos
     text = qos_profiles_yaml([QosProfile(durability='transient_local')])
     # rosbag2_storage::serialize_rclcpp_qos_vector (YAML::Dump) of one reported profile.
     assert text == (
@@ -196,8 +210,11 @@ def write_sample(path: Path, **kwargs) -> Path:
     return path
 
 
+@needs('mcap_ros2', 'rosbags')
 @pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
 def test_round_trip_through_three_readers(tmp_path, compression):
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
     path = write_sample(tmp_path / 'sample.mcap', compression=compression)
 
     with open(path, 'rb') as stream:
@@ -247,6 +264,7 @@ def test_round_trip_through_three_readers(tmp_path, compression):
     assert recording.offered_qos('guidance/path')[0]['durability'] == 'transient_local'
 
 
+@needs('mcap_ros2')
 def test_rosbag2_metadata_record(tmp_path):
     recording = read_recording(write_sample(tmp_path / 'meta.mcap'), decoder='raw')
     metadata = recording.rosbag2_metadata()
@@ -266,6 +284,7 @@ def test_rosbag2_metadata_record(tmp_path):
     assert metadata['files'][0]['message_count'] == 16
 
 
+@needs('mcap_ros2')
 def test_existing_file_is_refused_and_left_untouched(tmp_path):
     path = tmp_path / 'old.mcap'
     path.write_bytes(b'precious')
@@ -335,6 +354,7 @@ def snapshot(path: Path, target: Path) -> Path:
     return target
 
 
+@needs('mcap_ros2')
 def test_flush_makes_messages_survive_a_kill(tmp_path):
     path = tmp_path / 'live.mcap'
     writer = McapBagWriter(path, flush_interval=None)
@@ -352,6 +372,7 @@ def test_flush_makes_messages_survive_a_kill(tmp_path):
     writer.close()
 
 
+@needs('mcap_ros2')
 def test_write_closes_the_chunk_after_the_flush_interval(tmp_path):
     path = tmp_path / 'timed.mcap'
     writer = McapBagWriter(path, flush_interval=1.0)
@@ -388,6 +409,7 @@ def batched(tmp_path_factory):
     return path.read_bytes(), chunks
 
 
+@needs('mcap_ros2')
 @settings(max_examples=80, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(fraction=st.floats(0.0, 1.0))

@@ -28,11 +28,10 @@ from pathlib import Path
 import resource
 import signal
 import subprocess
-import sys
 import time
 import uuid
 
-from conftest import next_domain
+from conftest import installed_command, next_domain
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
@@ -59,7 +58,7 @@ from test_nodes import call, ControllerInputs, diagnostics_at, expected_command,
     ros_args, seconds, stamp_of, stamps, values_of, write_params
 
 REPO = Path(__file__).resolve().parent.parent
-CLI = str(Path(sys.executable).parent / 'ship-los-mpc')
+CLI = installed_command('ship-los-mpc')
 CONTROL = 'mpc_controller: control'
 #: Probe subscriptions that keep every message of a run.
 DEEP = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -93,7 +92,7 @@ LOCKSTEP_TIMEOUT = 0.3
 
 
 def start_controller(params, log):
-    return subprocess.Popen(executable_command('mpc_controller') + ros_args(
+    return subprocess.Popen(installed_command('mpc_controller') + ros_args(
         params, '-p', 'use_sim_time:=true'), stdout=log, stderr=subprocess.STDOUT,
         stdin=subprocess.DEVNULL, env=dict(os.environ))
 
@@ -335,7 +334,7 @@ def test_infeasible_or_refused_qp_falls_back_and_the_next_solve_recovers(monkeyp
 def test_ctrl_c_stops_every_process_and_the_recording_is_complete(marker, tmp_path):
     out = tmp_path / 'run'
     recording = out / 'paper_fixed_los.mcap'
-    runner = subprocess.Popen([CLI, 'run', str(REPO / 'config' / 'paper_fixed_los.yaml'),
+    runner = subprocess.Popen([*CLI, 'run', str(REPO / 'config' / 'paper_fixed_los.yaml'),
                                '--out', str(out)], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
@@ -384,8 +383,8 @@ def limit_file_size(limit):
 def test_unwritable_or_full_output_is_a_clear_error(marker, tmp_path):
     folder = unwritable_folder(tmp_path)
     params = str(REPO / 'config' / 'paper_fixed_los.yaml')
-    for command in ([CLI, 'simulate', params, '--out', str(folder / 'x')],
-                    [CLI, 'run', params, '--out', str(folder / 'x')]):
+    for command in ([*CLI, 'simulate', params, '--out', str(folder / 'x')],
+                    [*CLI, 'run', params, '--out', str(folder / 'x')]):
         result = subprocess.run(command, capture_output=True, text=True, timeout=60)
         output = result.stdout + result.stderr
         assert result.returncode == 4, output
@@ -393,7 +392,7 @@ def test_unwritable_or_full_output_is_a_clear_error(marker, tmp_path):
         assert str(folder / 'x') in output and 'Traceback' not in output
     assert processes_with(marker) == []
     # A full disk: the run completes, its log does not fit.
-    result = subprocess.run([CLI, 'simulate', params, '--out', str(tmp_path / 'full')],
+    result = subprocess.run([*CLI, 'simulate', params, '--out', str(tmp_path / 'full')],
                             capture_output=True, text=True, timeout=120,
                             preexec_fn=limit_file_size(4096))
     output = result.stdout + result.stderr
@@ -416,7 +415,7 @@ def test_two_graphs_in_different_domains_do_not_interfere(marker, ros_domain, tm
     try:
         for k, (path, domain) in enumerate(zip(files, domains)):
             runners.append(subprocess.Popen(
-                [CLI, 'run', str(path), '--out', str(tmp_path / f'run{k}'), '--no-record'],
+                [*CLI, 'run', str(path), '--out', str(tmp_path / f'run{k}'), '--no-record'],
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                 env=dict(os.environ, ROS_DOMAIN_ID=str(domain))))
         outputs = [runner.communicate(timeout=120)[0] for runner in runners]

@@ -28,9 +28,8 @@ import math
 import os
 from pathlib import Path
 import subprocess
-import sys
 
-from conftest import next_domain
+from conftest import installed_command, next_domain
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path as PathMsg
@@ -54,7 +53,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parent.parent
 SHIPPED = REPO / 'config' / 'paper_fixed_los.yaml'
-CLI = str(Path(sys.executable).parent / 'ship-los-mpc')
+CLI = installed_command('ship-los-mpc')
 CONTROL = 'mpc_controller: control'
 #: Probe subscriptions that keep every message of a run.
 DEEP = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -154,28 +153,28 @@ def start_ups(tmp_path_factory):
     # The shipped file starts every node: they are still running after a few seconds
     # (first in the queue, so that their wait overlaps the other runs).
     for node in NODE_OF_SECTION.values():
-        jobs[(node, 'shipped')] = (executable_command(node) + [
+        jobs[(node, 'shipped')] = (installed_command(node) + [
             '--ros-args', '--params-file', str(SHIPPED), '-p', 'use_sim_time:=true'], 4.0)
     for case, changes, _, _, fronts in FILE_CASES:
         path = changed_file(tmp / f'{case}.yaml', changes)
         if 'S' in fronts:
-            jobs[('simulate', case)] = ([CLI, 'simulate', str(path), '--out',
+            jobs[('simulate', case)] = ([*CLI, 'simulate', str(path), '--out',
                                          str(tmp / case)], 60)
         if 'N' in fronts:
             node = NODE_OF_SECTION[next(iter(changes))]
-            jobs[(node, case)] = (executable_command(node) + [
+            jobs[(node, case)] = (installed_command(node) + [
                 '--ros-args', '--params-file', str(path)], 60)
     for case, text, node in BROKEN_FILES:
         path = tmp / f'{case}.yaml'
         if text is not None:
             path.write_text(text)
-        jobs[('simulate', case)] = ([CLI, 'simulate', str(path)], 60)
+        jobs[('simulate', case)] = ([*CLI, 'simulate', str(path)], 60)
         if case == 'missing_file':
-            jobs[('run', case)] = ([CLI, 'run', str(path), '--out', str(tmp / 'run')], 60)
-        jobs[(node, case)] = (executable_command(node) + ['--ros-args', '--params-file',
-                                                          str(path)], 60)
+            jobs[('run', case)] = ([*CLI, 'run', str(path), '--out', str(tmp / 'run')], 60)
+        jobs[(node, case)] = (installed_command(node) + ['--ros-args', '--params-file',
+                                                         str(path)], 60)
     path = changed_file(tmp / 'unknown_for_run.yaml', {'mpc_controller': {'horizn': 5}})
-    jobs[('run', 'unknown_parameter')] = ([CLI, 'run', str(path), '--out', str(tmp / 'r')],
+    jobs[('run', 'unknown_parameter')] = ([*CLI, 'run', str(path), '--out', str(tmp / 'r')],
                                           60)
     with ThreadPoolExecutor(max_workers=4) as pool:
         futures = {key: pool.submit(run_command, command, env, timeout)

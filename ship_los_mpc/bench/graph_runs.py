@@ -308,10 +308,9 @@ def timed_graph(params: Path, out_dir: Path) -> GraphRun:
 
 
 def _cli_command() -> list[str]:
-    script = Path(sys.executable).parent / 'ship-los-mpc'
-    if script.is_file():
-        return [str(script)]
-    return [sys.executable, '-m', 'ship_los_mpc.tools.cli']
+    from ship_los_mpc.contract import CLI_EXECUTABLE
+    from ship_los_mpc.runner.graph import executable_command
+    return executable_command(CLI_EXECUTABLE)
 
 
 def _timed_cli(path: Path, out_dir: Path, *options: str) -> float:

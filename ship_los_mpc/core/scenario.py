@@ -24,6 +24,7 @@ errors -> controller -> simulator), which is what makes the lockstep graph repro
 from __future__ import annotations
 
 from dataclasses import dataclass
+import os
 from pathlib import Path
 import sys
 from typing import Any, Mapping
@@ -62,10 +63,21 @@ PAPER_RUNS = (
 
 
 def config_dir() -> Path:
-    """Return the folder of the shipped parameter files (source tree or install share)."""
+    """
+    Return the folder of the shipped parameter files (source tree or install share).
+
+    Installed, the share folder of the package's entry in the ament index
+    (``AMENT_PREFIX_PATH``: a colcon install space, a ROS installation), else the one under
+    the interpreter prefix (pip into a venv).
+    """
     source = Path(__file__).resolve().parent.parent.parent / 'config'
     if source.is_dir():
         return source
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in map(Path, prefixes):
+        if (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' /
+                'ship_los_mpc').is_file():
+            return prefix / 'share' / 'ship_los_mpc' / 'config'
     return Path(sys.prefix) / 'share' / 'ship_los_mpc' / 'config'
 
 

@@ -75,6 +75,9 @@ def environment(variables: Mapping[str, str]):
                 os.environ[name] = value
 
 
+#: The module ``python -m`` runs when the command-line front end is not installed.
+CLI_MODULE = 'ship_los_mpc.tools.cli'
+
 #: Fast DDS participant profile given to the graph's processes. Without multicast on the
 #: loopback interface (usual in containers, and what ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 #: relies on) a participant that missed another's initial announcements finds it only at
@@ -180,17 +183,38 @@ def discovery_environment(directory: Path,
     return {name: str(path) for name in FASTDDS_PROFILE_VARIABLES}
 
 
+def executable_directories() -> list[Path]:
+    """
+    Return the folders that may hold the package's executables, in the order of lookup.
+
+    First where ``ros2 run`` looks: ``lib/ship_los_mpc`` under the package's prefix in the
+    ament index (a colcon install space or a ROS installation, found through
+    ``AMENT_PREFIX_PATH``); then the folder of the running interpreter (a venv's ``bin``,
+    where pip puts console scripts).
+    """
+    directories = []
+    try:
+        from ament_index_python.packages import get_package_prefix
+        directories.append(Path(get_package_prefix(c.PACKAGE)) / 'lib' / c.PACKAGE)
+    except (ImportError, LookupError, OSError, ValueError):
+        pass  # no ament index (a plain venv) or the package is not in it
+    directories.append(Path(sys.executable).parent)
+    return directories
+
+
 def executable_command(name: str) -> list[str]:
     """
-    Return the command that starts executable ``name``.
+    Return the command that starts executable ``name`` of the package, as installed.
 
-    The console script next to the running interpreter (the venv's ``bin``, where pip puts
-    it) if it exists, else ``python -m ship_los_mpc.nodes.<name>``.
+    The executable of that name in the first of :func:`executable_directories` that has it,
+    else ``python -m`` of its module (``ship_los_mpc.nodes.<name>``, or the CLI's).
     """
-    script = Path(sys.executable).parent / name
-    if script.is_file() and os.access(script, os.X_OK):
-        return [str(script)]
-    return [sys.executable, '-m', f'ship_los_mpc.nodes.{name}']
+    for directory in executable_directories():
+        script = directory / name
+        if script.is_file() and os.access(script, os.X_OK):
+            return [str(script)]
+    module = CLI_MODULE if name == c.CLI_EXECUTABLE else f'ship_los_mpc.nodes.{name}'
+    return [sys.executable, '-m', module]
 
 
 def _ros_value(value: Any) -> str:
