@@ -47,7 +47,6 @@ from ship_los_mpc.nodes.common import LATCHED_QOS, pose_stamped
 from ship_los_mpc.nodes.los_guidance import LosGuidanceNode
 from ship_los_mpc.nodes.mpc_controller import MpcControllerNode
 from ship_los_mpc.nodes.vessel_simulator import VesselSimulatorNode
-from ship_los_mpc.runner.graph import executable_command
 from std_msgs.msg import Bool, Float64
 import yaml
 

@@ -45,7 +45,6 @@ from ship_los_mpc.nodes.common import LATCHED_QOS
 from ship_los_mpc.nodes.los_guidance import LosGuidanceNode
 from ship_los_mpc.nodes.mpc_controller import MpcControllerNode
 from ship_los_mpc.nodes.vessel_simulator import VesselSimulatorNode
-from ship_los_mpc.runner.graph import executable_command
 from std_msgs.msg import Float64
 from test_nodes import assert_state, call, ControllerInputs, diagnostics_at, odom_msg, \
     PERIOD, ros_args, seconds, stamps, values_of, write_params
