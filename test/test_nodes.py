@@ -25,6 +25,7 @@ import os
 import subprocess
 
 from builtin_interfaces.msg import Time as TimeMsg
+from conftest import installed_command
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -46,7 +47,6 @@ from ship_los_mpc.nodes.common import LATCHED_QOS, pose_stamped
 from ship_los_mpc.nodes.los_guidance import LosGuidanceNode
 from ship_los_mpc.nodes.mpc_controller import MpcControllerNode
 from ship_los_mpc.nodes.vessel_simulator import VesselSimulatorNode
-from ship_los_mpc.runner.graph import executable_command
 from std_msgs.msg import Bool, Float64
 import yaml
 
@@ -533,7 +533,7 @@ def test_bad_parameter_file_stops_the_executable_with_code_2(ros_domain, tmp_pat
     params = write_params(tmp_path / 'bad.yaml', **{
         {'mpc_controller': 'controller', 'los_guidance': 'guidance',
          'vessel_simulator': 'simulator'}[section]: values})
-    result = subprocess.run(executable_command(executable) + ros_args(params),
+    result = subprocess.run(installed_command(executable) + ros_args(params),
                             capture_output=True, text=True, timeout=60, env=dict(os.environ))
     output = result.stdout + result.stderr
     assert result.returncode == 2, output
