@@ -43,7 +43,7 @@ from conftest import next_domain, RosHarness
 import numpy as np
 import pytest
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, BridgeKey, EXIT_INCOMPLETE, \
-    EXIT_INTERRUPTED, FOXGLOVE_SERVER, GRAPH_TOPICS, GUIDANCE_WAYPOINTS
+    EXIT_INTERRUPTED, FOXGLOVE_SERVER, GRAPH_TOPICS, GUIDANCE_WAYPOINTS, ODOM_FILTERED
 from ship_los_mpc.core.scenario import LOG_COLUMNS, read_log_csv
 from ship_los_mpc.runner.graph import discovery_environment, foxglove_node, run_graph
 from test_foxglove_decode import first_difference, plain
@@ -57,8 +57,10 @@ CONTROL_PERIOD = 0.5
 #: The route the client publishes (north, east), m.
 ROUTE = ((0.0, 0.0), (30.0, 10.0), (90.0, 10.0))
 BULK_TOPIC = '/test/bulk'
-#: Every topic of the graph with a publisher (guidance/waypoints has subscribers only).
-PUBLISHED_TOPICS = tuple(absolute(t) for t in GRAPH_TOPICS if t != GUIDANCE_WAYPOINTS)
+#: Every topic of the graph with a publisher in this graph (guidance/waypoints has
+#: subscribers only; odom/filtered needs the state estimator, not started here).
+PUBLISHED_TOPICS = tuple(absolute(t) for t in GRAPH_TOPICS
+                         if t not in (GUIDANCE_WAYPOINTS, ODOM_FILTERED))
 #: Payload of the heavy topic the stalled client subscribes to, bytes (20 per second).
 BULK_SIZE = 1_000_000
 
