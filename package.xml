@@ -46,8 +46,9 @@
   <test_depend>npm</test_depend>
   <!-- Not declared: test dependencies without a system-package rosdep key, pinned in
        requirements-test.txt; the tests that need them skip without them. daqp has no key;
-       cvxpy, quadprog, rosbags and mcap-ros2-support have pip-installer keys only
-       (python3-cvxpy-pip, quadprog-pip, python3-rosbags-pip, mcap-ros2-support), and a
+       cvxpy, quadprog, rosbags, mcap-ros2-support and casadi have pip-installer keys only
+       (python3-cvxpy-pip, quadprog-pip, python3-rosbags-pip, mcap-ros2-support,
+       casadi-pip), and a
        package that depends on pip keys cannot be released into a ROS distribution. -->
 
   <export>

@@ -58,6 +58,7 @@ PIP_ONLY = {
     'quadprog': 'quadprog',
     'rosbags': 'rosbags',
     'mcap_ros2': 'mcap-ros2-support',
+    'casadi': 'casadi',
 }
 
 

@@ -203,6 +203,8 @@ def test_startup_benchmark_probes_a_node(ros_domain):
     assert bench_startup(out, nodes=('los_guidance',), repeats=1)
     (row,) = table_rows('\n'.join(lines), 'los_guidance')
     assert int(row[3]) > 100 and row[4] == 'none'  # modules loaded; no scipy/matplotlib
+
+
 def test_sweep_benchmark_engines_agree():
     from ship_los_mpc.bench.sweep import bench_sweep
     out, lines = collect()

@@ -57,7 +57,8 @@ import numpy as np
 from ship_los_mpc.bench.common import config_file, ms, Stats, table
 from ship_los_mpc.bench.offline import timed_offline, with_time_limit
 from ship_los_mpc.contract import BASE_FRAME, FOXGLOVE_SERVER, LOS_GUIDANCE, MAP_FRAME, \
-    MCAP_RECORDER, MPC_CONTROLLER, nanoseconds_to_sec_nanosec, ODOM, RUDDER_COMMAND, VESSEL_SIMULATOR
+    MCAP_RECORDER, MPC_CONTROLLER, nanoseconds_to_sec_nanosec, ODOM, RUDDER_COMMAND, \
+    VESSEL_SIMULATOR
 from ship_los_mpc.core.scenario import load_scenario, LOG_COLUMNS, read_log_csv
 
 #: Executables of the graph, as run_graph names them.
