@@ -39,7 +39,7 @@ import sys
 import threading
 import time
 
-from conftest import next_domain, RosHarness
+from conftest import installed_command, next_domain, RosHarness
 import numpy as np
 import pytest
 from ship_los_mpc.contract import absolute, BRIDGE_STATUS, BridgeKey, EXIT_INCOMPLETE, \
@@ -196,7 +196,7 @@ def live(node, environment):
                             'send_queue_size': 16})
     out = root / 'live'
     runner = subprocess.Popen(
-        [str(Path(sys.executable).parent / 'ship-los-mpc'), 'run', str(params), '--out',
+        [*installed_command('ship-los-mpc'), 'run', str(params), '--out',
          str(out), '--realtime', '--no-record', '--foxglove', '--foxglove-port', str(port)],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         env=dict(os.environ, PYTHONUNBUFFERED='1'))
@@ -408,7 +408,7 @@ def test_setting_and_publishing_are_refused_by_default(lockstep_runs):
 
 
 def start_server(*overrides: str) -> subprocess.CompletedProcess:
-    command = [str(Path(sys.executable).parent / 'foxglove_server'), '--ros-args']
+    command = installed_command('foxglove_server') + ['--ros-args']
     for override in overrides:
         command += ['-p', override]
     return subprocess.run(command, capture_output=True, text=True, timeout=60)

@@ -24,9 +24,9 @@ import os
 from pathlib import Path
 import signal
 import subprocess
-import sys
 import time
 
+from conftest import installed_command
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
@@ -40,12 +40,12 @@ from test_graph import assert_same_run, processes_with, variant
 from test_nodes import ros_args, seconds, values_of, write_params
 from test_reliability_faults import DEEP, marker  # noqa: F401 - the fixture
 
-CLI = str(Path(sys.executable).parent / 'ship-los-mpc')
+CLI = installed_command('ship-los-mpc')
 CONTROL = 'mpc_controller: control'
 
 
 def start_run(path, out, *options):
-    return subprocess.Popen([CLI, 'run', str(path), '--out', str(out), *options],
+    return subprocess.Popen([*CLI, 'run', str(path), '--out', str(out), *options],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 

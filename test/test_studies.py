@@ -30,6 +30,7 @@ import subprocess
 import sys
 import time
 
+from conftest import installed_command
 import pytest
 from ship_los_mpc.studies.runner import TIMING_COLUMNS
 from ship_los_mpc.studies.store import read_journal, read_parquet, rows_equal
@@ -39,7 +40,7 @@ import yaml
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 BASE = str(CONFIG / 'paper_fixed_los.yaml')
 DASK = str(Path(sys.executable).parent / 'dask')
-CLI = str(Path(sys.executable).parent / 'ship-los-mpc')
+CLI = installed_command('ship-los-mpc')
 #: Fixed overrides of the small studies: short runs with measurement noise, so seeds matter.
 FIXED = ['vessel_simulator.time_limit=15.0', 'vessel_simulator.noise_position_std=0.05']
 SMALL = ['--grid', 'los_guidance.lookahead=3.2,6.4', '--grid', 'mpc_controller.mode=los,non_los',
@@ -159,7 +160,7 @@ def test_killed_worker_study_completes_with_every_row(cluster, tmp_path):
     reference = tmp_path / 'reference'
     assert sweep(reference, '--workers', '0', args=LONG) == 0
     out = tmp_path / 'killed'
-    process = subprocess.Popen([CLI, 'sweep', BASE, *LONG, '--out', str(out), '--scheduler',
+    process = subprocess.Popen([*CLI, 'sweep', BASE, *LONG, '--out', str(out), '--scheduler',
                                 cluster['address']], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
     try:
@@ -179,7 +180,7 @@ def test_killed_worker_study_completes_with_every_row(cluster, tmp_path):
 
 def test_interrupted_study_resumes_without_duplicates(tmp_path):
     out = tmp_path / 'study'
-    process = subprocess.Popen([CLI, 'sweep', BASE, *LONG, '--out', str(out), '--workers', '1'],
+    process = subprocess.Popen([*CLI, 'sweep', BASE, *LONG, '--out', str(out), '--workers', '1'],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         wait_rows(out, 2, process)
