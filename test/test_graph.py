@@ -207,7 +207,11 @@ def test_sigint_stops_every_node(marker, tmp_path):
     try:
         line = runner.stdout.readline()
         assert 'graph started' in line, line
-        assert len(processes_with(marker)) >= 4  # the runner and its three nodes
+        # The runner and its three nodes (the simulator may still be starting).
+        deadline = time.monotonic() + 10.0
+        while len(processes_with(marker)) < 4:
+            assert time.monotonic() < deadline and runner.poll() is None
+            time.sleep(0.05)
         guidance_log = out / 'logs' / 'los_guidance.log'
         deadline = time.monotonic() + 30.0
         while 'switched to segment 1' not in guidance_log.read_text():
