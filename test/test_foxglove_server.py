@@ -29,6 +29,7 @@ without and with a client watching every topic (default switches: setting and pu
 refused), must log the same run. The bind checks start the node alone.
 """
 
+from dataclasses import replace
 import json
 import os
 from pathlib import Path
@@ -376,8 +377,11 @@ def lockstep_runs(node, environment):
     client = subprocess.Popen([node, str(SCRIPT), f'ws://localhost:{port}', 'watch'],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
+        # The bridge subscribes to odom when the client does, and the simulator waits for
+        # that subscriber: the client watches from step 0, however slow it is to connect.
+        watched = replace(foxglove_node(port), odom_subscriber=True)
         code = run_graph(str(params), str(root / 'watched'), log=lambda _: None,
-                         extra_nodes=[foxglove_node(port)])
+                         extra_nodes=[watched])
         stdout, stderr = client.communicate(timeout=60)
     finally:
         if client.poll() is None:

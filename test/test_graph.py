@@ -254,6 +254,27 @@ def test_time_limit_stamp_repeats_the_simulators_sum():
     assert time_limit_stamp(0.5, 0.0) == 0
 
 
+def test_steps_up_to_the_final_one_are_waited_for_until_whole():
+    whole = dict.fromkeys(graph.STEP_PARTS, 0)
+    final = dict.fromkeys(graph.FINAL_STEP_PARTS, 0)
+    rows = {0: dict(whole), 5: dict(whole), 10: dict(final)}
+    assert graph.incomplete_steps(rows, 10) == []
+    # The controller's diagnostics of the step before the final one are still on the way
+    # (it publishes the rudder command first, so the simulator's final step can overtake
+    # them): the run is not over yet.
+    del rows[5]['controller']
+    assert graph.incomplete_steps(rows, 10) == [5]
+    rows[5]['controller'] = 0
+    del rows[10]['delta']
+    assert graph.incomplete_steps(rows, 10) == [10]
+    # Steps after the final one and stamps without odometry (a stale-input report stamped
+    # between steps) are no steps of the run.
+    rows[10]['delta'] = 0
+    rows[15] = {'odom': 0}
+    rows[7] = {'controller': 0}
+    assert graph.incomplete_steps(rows, 10) == []
+
+
 def ros2_run_folder() -> Path | None:
     """Return where ``ros2 run ship_los_mpc`` looks: ``lib/<package>`` of its ament prefix."""
     from ament_index_python.packages import get_package_prefix

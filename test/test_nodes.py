@@ -548,3 +548,25 @@ def test_best_effort_clock_subscribers_receive_the_clock(ros, tmp_path):
                         QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
     ros.add(VesselSimulatorNode(context=ros.context, cli_args=ros_args(params)))
     assert ros.spin_until(lambda: clock, timeout=5.0)
+
+
+class _QueuedNode:
+    """A node whose executor delivers ``queued`` messages, one per pass, then none."""
+
+    def __init__(self, queued: int) -> None:
+        self.queued, self.taken = queued, 0
+        self.context = type('Context', (), {'ok': staticmethod(lambda: True)})()
+
+    def spin_once(self, timeout_sec: float) -> None:
+        if self.taken < self.queued:
+            self.taken += 1
+
+
+def test_a_stopping_node_takes_every_message_already_delivered():
+    from ship_los_mpc.nodes.common import drain
+    node = _QueuedNode(queued=40)
+    taken = drain(node, node, lambda n: n.taken, idle=0.05, limit=30.0)
+    assert taken == 40 and node.taken == 40
+    # A stream that never runs dry is cut off at the limit.
+    endless = _QueuedNode(queued=10**9)
+    assert 0 < drain(endless, endless, lambda n: n.taken, idle=0.05, limit=0.2) < 10**9

@@ -27,6 +27,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from typing import Any, Callable, Mapping, Optional, Sequence
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -48,6 +49,10 @@ from std_msgs.msg import Header
 
 #: Longest wait of one executor pass, s: the spin loop checks for a stop request after it.
 SPIN_WAIT = 0.1
+#: Wall-clock seconds without a new message after which a stopping node's queues count as
+#: drained, and the longest the draining may take (see :func:`drain`).
+DRAIN_IDLE = 0.25
+DRAIN_LIMIT = 5.0
 
 #: Reliable, keep-last, volatile: the streams of the control loop.
 STREAM_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -81,7 +86,8 @@ def die_with_parent() -> None:
 def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
              exit_codes: Optional[Mapping[type, int]] = None,
              finish: Optional[Callable[[Node], str]] = None,
-             executor: Optional[Callable[[rclpy.Context], Any]] = None) -> int:
+             executor: Optional[Callable[[rclpy.Context], Any]] = None,
+             progress: Optional[Callable[[Node], int]] = None) -> int:
     """
     Create a node, spin it until shutdown and return the process exit code.
 
@@ -99,6 +105,10 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
         ``exit_codes``); returns a line for the log and may raise one of ``exit_codes``.
     executor : callable, optional
         Returns the executor for a context (default :func:`make_executor`).
+    progress : callable, optional
+        Returns how many messages the node has taken so far; given, a stop request
+        (SIGINT, SIGTERM) first drains the messages already delivered (:func:`drain`),
+        so a recorder keeps the last messages its publishers sent before they stopped.
 
     Returns
     -------
@@ -138,7 +148,7 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
     summary = None
     try:
         node = factory()
-        spin(node, lambda: bool(stop_requests), executor)
+        spin(node, lambda: bool(stop_requests), executor, progress)
     except ConfigError as error:
         logger.fatal(f'invalid parameter {error.name}: {error.reason}; the node stops')
         code = EXIT_CONFIG
@@ -178,21 +188,51 @@ def make_executor(context: Optional[rclpy.Context] = None):
 
 
 def spin(node: Node, stop: Callable[[], bool] = lambda: False,
-         executor: Optional[Callable[[rclpy.Context], Any]] = None) -> None:
+         executor: Optional[Callable[[rclpy.Context], Any]] = None,
+         progress: Optional[Callable[[Node], int]] = None) -> None:
     """
     Spin ``node`` until its context shuts down or ``stop()`` is true.
 
     ``stop`` is checked after every callback and at least every ``SPIN_WAIT`` s;
     ``executor`` makes the executor for the node's context (default
-    :func:`make_executor`).
+    :func:`make_executor`); with ``progress`` (see :func:`run_node`) a stop first drains
+    the node's queues.
     """
     executor = (executor or make_executor)(node.context)
     executor.add_node(node)
     try:
         while node.context.ok() and not stop():
             executor.spin_once(timeout_sec=SPIN_WAIT)
+        if progress is not None:
+            drain(node, executor, progress)
     finally:
         executor.shutdown()
+
+
+def drain(node: Node, executor: Any, progress: Callable[[Node], int],
+          idle: float = DRAIN_IDLE, limit: float = DRAIN_LIMIT) -> int:
+    """
+    Spin until ``progress(node)`` stays unchanged for ``idle`` s (wall clock), at most ``limit`` s.
+
+    A message that DDS delivered before the stop request is taken, however far behind the
+    node's callbacks were; the publishers have usually stopped by then (the graph runner
+    stops the recorder last), so the queues run dry.
+
+    Returns
+    -------
+    int
+        Messages taken while draining.
+
+    """
+    start = count = progress(node)
+    now = time.monotonic()
+    deadline, idle_since = now + limit, now
+    while node.context.ok() and now < deadline and now - idle_since < idle:
+        executor.spin_once(timeout_sec=idle / 5)
+        now = time.monotonic()
+        if progress(node) != count:
+            count, idle_since = progress(node), now
+    return count - start
 
 
 def configured_vessel(shared: SharedConfig) -> VesselModel:

@@ -37,7 +37,9 @@ value then (as rosbag2 logs it).
 The open chunk is written at least every ``flush_interval`` seconds of wall-clock time
 (a steady-clock timer, not sim time), so a recorder killed with SIGKILL leaves a file
 whose complete chunks are all readable. SIGINT and SIGTERM stop the spin loop between two
-callbacks (``common.run_node``) and finish the file with its summary and index. The node
+callbacks (``common.run_node``); the messages already delivered are still taken
+(``common.drain``: until none arrives for a quarter second) and then the file is finished
+with its summary and index. The node
 is one of the family: its parameters are declared and checked by ``NodeParameters`` from
 :class:`~ship_los_mpc.recording.config.RecorderConfig`. An existing output
 file is refused unless ``overwrite`` is true; a write error (disk full, permission) is
@@ -299,6 +301,10 @@ class McapRecorder(Node):
         """Return, per topic, the messages published but never received (sequence gaps)."""
         return {topic: count for topic, count in self._dropped.items() if count}
 
+    def received_count(self) -> int:
+        """Return the number of messages taken so far (what a stopping recorder drains)."""
+        return sum(self.writer.topic_counts().values())
+
     def finish(self) -> str:
         """
         Stop the timers and finish the file (summary, index, rosbag2 metadata).
@@ -349,7 +355,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     # routine"), and the recorder logs each message at its received_timestamp and counts
     # publication_sequence_number gaps from that info.
     return run_node(McapRecorder, args, exit_codes={RecordingError: EXIT_WRITE_ERROR},
-                    finish=McapRecorder.finish,
+                    finish=McapRecorder.finish, progress=McapRecorder.received_count,
                     executor=lambda context: SingleThreadedExecutor(context=context))
 
 

@@ -110,7 +110,8 @@ SIGINT_TIMEOUT = 5.0
 SIGTERM_TIMEOUT = 3.0
 #: Wall-clock seconds the nodes get to appear in the graph.
 STARTUP_TIMEOUT = 60.0
-#: Wall-clock seconds to wait for the last pieces of the final step.
+#: Wall-clock seconds to wait, once the final step is seen, for the messages of steps up to
+#: it that have not arrived (see :func:`incomplete_steps`).
 FINAL_GRACE = 2.0
 #: What a step without a guidance or controller status reads as.
 NO_GUIDANCE = GuidanceStatus.from_values({})
@@ -475,6 +476,7 @@ class _Monitor:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.rows: dict[int, dict[str, Any]] = {}
+        self.received = 0
         self.route_complete = False
         self.last_progress = time.monotonic()
         self.newest = -1
@@ -493,6 +495,7 @@ class _Monitor:
                                             scenario.simulator.time_limit)
 
     def _row(self, stamp) -> dict[str, Any]:
+        self.received += 1
         return self.rows.setdefault(stamp_to_nanoseconds(stamp), {})
 
     def _on_odom(self, msg) -> None:
@@ -543,6 +546,16 @@ class _Monitor:
     def spin_once(self, timeout: float) -> None:
         self.executor.spin_once(timeout_sec=timeout)
 
+    def drain(self, idle: float = 0.1, limit: float = 2.0) -> None:
+        """Take what is delivered until nothing arrives for ``idle`` s (at most ``limit`` s)."""
+        now = time.monotonic()
+        deadline, idle_since, count = now + limit, now, self.received
+        while now < deadline and now - idle_since < idle:
+            self.spin_once(idle / 5)
+            now = time.monotonic()
+            if self.received != count:
+                count, idle_since = self.received, now
+
     def node_names(self) -> set[str]:
         """Return the names of the nodes in the monitor's namespace."""
         return {name for name, namespace in self.node.get_node_names_and_namespaces()
@@ -561,6 +574,23 @@ class _Monitor:
         self.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+#: What the monitor takes for every step of a run, and for its final step (no command).
+STEP_PARTS = ('odom', 'delta', 'guidance', 'controller')
+FINAL_STEP_PARTS = ('odom', 'delta', 'guidance')
+
+
+def incomplete_steps(rows: Mapping[int, Mapping[str, Any]], final: int) -> list[int]:
+    """
+    Return the stamps (ns) up to ``final`` whose messages have not all arrived.
+
+    A step is whole with the parts of :data:`STEP_PARTS` (the final step: of
+    :data:`FINAL_STEP_PARTS`). Only steps whose odometry arrived count: the simulator's
+    messages arrive in order, so a step without it is no step of the run.
+    """
+    return [ns for ns, row in rows.items() if ns <= final and 'odom' in row and not all(
+        part in row for part in (FINAL_STEP_PARTS if ns == final else STEP_PARTS))]
 
 
 def build_log(rows: Mapping[int, Mapping[str, Any]], final: Optional[int]) -> dict:
@@ -769,6 +799,7 @@ def run_graph(params_file: str, out_dir: str, realtime: bool = False, record: bo
             processes.stop([spec.name for spec in extras])
             processes.close()
             if monitor is not None:
+                monitor.drain()  # the nodes have stopped: what they sent is delivered
                 final = monitor.final_stamp()
                 rows = monitor.rows
                 loop_wall_time = monitor.loop_wall_time(final)
@@ -842,13 +873,14 @@ def _run(scenario: Scenario, params_file: str, nodes: Sequence[NodeSpec],
         monitor.spin_once(POLL_PERIOD)
         final = monitor.final_stamp()
         if final is not None:
-            row = monitor.rows[final]
-            complete = all(key in row for key in ('odom', 'delta', 'guidance'))
             final_seen_at = final_seen_at or time.monotonic()
-            if complete or time.monotonic() - final_seen_at > FINAL_GRACE:
-                # Drain what is already queued for earlier steps.
-                for _ in range(20):
-                    monitor.spin_once(0.0)
+            # The final odometry can overtake the messages of earlier steps (other
+            # publishers, no order between them): wait until every step up to the final
+            # one is whole; a step that stays incomplete (a skipped control step in
+            # realtime, a stopped node) is given up after FINAL_GRACE.
+            if not incomplete_steps(monitor.rows, final) or \
+                    time.monotonic() - final_seen_at > FINAL_GRACE:
+                row = monitor.rows[final]
                 finished = row.get('guidance', NO_GUIDANCE).finished is True
                 t_final = final * 1e-9
                 if finished:
