@@ -453,7 +453,7 @@ class _Monitor:
     def __init__(self, scenario: Scenario, namespace: str = '') -> None:
         import rclpy
         from rclpy.node import Node
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.signals import SignalHandlerOptions
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
@@ -471,8 +471,13 @@ class _Monitor:
         # cores as the nodes, and SingleThreadedExecutor doubles its CPU time.
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
-        # Deep queues: the monitor is not in the lockstep loop, so it must not drop.
-        stream = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
+        # Keep all, reliable: the monitor is not in the lockstep loop, so it must not drop.
+        # A keep-last queue of 2000 did drop: with four busy processes beside the graph on
+        # the 2 cores, 5 of 7 lockstep runs lost 35-150 consecutive diagnostics (Fast DDS
+        # reported them as lost samples to both of two such subscriptions), keep-all none
+        # in 8 runs (docs/reliability.md, "Known limits").
+        stream = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                            reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.rows: dict[int, dict[str, Any]] = {}
