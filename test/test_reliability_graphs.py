@@ -152,7 +152,9 @@ def test_a_killed_realtime_simulator_fails_the_run_at_once(marker, ros, tmp_path
     assert 'vessel_simulator exited with code -9 while running' in out
     recording = assert_complete_and_indexed(tmp_path / 'run' / 'paper_fixed_los.mcap')
     steps = read_log_csv(tmp_path / 'run' / 'trajectory.csv')['t'].size
-    assert len(recording.messages['/odom']) >= steps > 2
+    # The last message a SIGKILLed publisher sent may reach one subscriber and not another
+    # (it dies before it can repeat it): the recording holds every step but that one.
+    assert len(recording.messages['/odom']) >= steps - 1 > 2
 
 
 @pytest.mark.ros
