@@ -230,8 +230,9 @@ def drain(node: Node, executor: Any, progress: Callable[[Node], int],
     while node.context.ok() and now < deadline and now - idle_since < idle:
         executor.spin_once(timeout_sec=idle / 5)
         now = time.monotonic()
-        if progress(node) != count:
-            count, idle_since = progress(node), now
+        taken = progress(node)
+        if taken != count:
+            count, idle_since = taken, now
     return count - start
 
 

@@ -481,6 +481,7 @@ class _Monitor:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.rows: dict[int, dict[str, Any]] = {}
+        #: Message parts stored in ``rows`` so far (the progress :meth:`drain` watches).
         self.received = 0
         self.route_complete = False
         self.last_progress = time.monotonic()
@@ -553,13 +554,8 @@ class _Monitor:
 
     def drain(self, idle: float = 0.1, limit: float = 2.0) -> None:
         """Take what is delivered until nothing arrives for ``idle`` s (at most ``limit`` s)."""
-        now = time.monotonic()
-        deadline, idle_since, count = now + limit, now, self.received
-        while now < deadline and now - idle_since < idle:
-            self.spin_once(idle / 5)
-            now = time.monotonic()
-            if self.received != count:
-                count, idle_since = self.received, now
+        from ship_los_mpc.nodes.common import drain
+        drain(self.node, self.executor, lambda _: self.received, idle, limit)
 
     def node_names(self) -> set[str]:
         """Return the names of the nodes in the monitor's namespace."""
